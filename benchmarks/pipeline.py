@@ -6,12 +6,15 @@ time, peak RSS, events/s and the ratio to real time, with a per-stage breakdown:
 (renderer calls), pixel model (steps, rejected proposals, fraction of pixels updated and of
 64-pixel segments flagged as changed per step) and writing.
 
-``--compare`` runs the exact settings (``--static-tolerance 0 --background-interval 0``) and the
-chosen ones alternately (``--repeat`` rounds, interleaved, so both see the same machine load) and
+``--compare`` runs a baseline and the chosen settings alternately: ``--baseline exact`` (the
+default) is the exact pipeline of sunsim 0.1 (global adaptive steps, ``--static-tolerance 0
+--background-interval 0``), ``--baseline adaptive`` the global adaptive steps with the default
+tolerances; the chosen run uses frames with per-pixel substeps (``FrameSteps``). Runs alternate (``--repeat`` rounds, interleaved, so both see the same machine load) and
 also reports how far the event streams differ (counts, and per-pixel event-count differences).
 
     .venv/bin/python benchmarks/pipeline.py                         # 0.1 s at 1280x720
     .venv/bin/python benchmarks/pipeline.py --compare --duration 0.05
+    .venv/bin/python benchmarks/pipeline.py --compare --baseline adaptive --scale 0.25 --duration 0.5
     .venv/bin/python benchmarks/pipeline.py --scale 0.25 --duration 1
 
 Ctrl-C stops early and reports the runs that completed (and how far the current one got).
@@ -50,9 +53,14 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
     def progress(t_sim: float, n_ev: int) -> None:
         bar.update(task, completed=t_sim, t=t_sim, ev=n_ev)
 
+    from sunsim.events import FrameSteps, StepPolicy
+
+    kw = dict(settings)
+    name = kw.pop("policy", "frames")
+    kw["policy"] = {"frames": FrameSteps(frame_dlog=args.frame_dlog), "adaptive": StepPolicy()}[name]
     t0 = time.perf_counter()
     s = simulate(scene, path, start=args.start, duration=args.duration, resolution_scale=args.scale,
-                 progress=progress, annotate_ghosts=False, **settings)
+                 progress=progress, annotate_ghosts=False, **kw)
     wall = time.perf_counter() - t0
     bar.remove_task(task)
     ev = read_events(path)
@@ -117,13 +125,17 @@ def main(argv=None) -> int:
                     help="knot spacing [s] of the interpolated ghost/flare background (default: sunsim's default)")
     ap.add_argument("--compare", action="store_true", help="also run the exact settings, interleaved")
     ap.add_argument("--repeat", type=int, default=1, help="rounds (with --compare: pairs)")
+    ap.add_argument("--frame-dlog", type=float, default=1.0, help="FrameSteps.frame_dlog [ln] of the chosen run")
+    ap.add_argument("--baseline", choices=("exact", "adaptive"), default="exact", help="the --compare baseline")
     ap.add_argument("--json", type=Path, help="write the results as JSON")
     args = ap.parse_args(argv)
     console = Console(stderr=True)
     scene = sunsim.load_scene(args.scene)
     new = {k: v for k, v in (("static_tolerance", args.static_tolerance),
                              ("background_interval", args.background_interval)) if v is not None}
-    runs = [("exact", {"static_tolerance": 0.0, "background_interval": 0.0})] if args.compare else []
+    base = ({"static_tolerance": 0.0, "background_interval": 0.0, "policy": "adaptive"} if args.baseline == "exact"
+            else {"policy": "adaptive"})
+    runs = [(args.baseline, base)] if args.compare else []
     runs.append(("default" if not new else "chosen", new))
     results: list[dict] = []
     diffs: list[dict] = []

@@ -36,6 +36,14 @@ slow drifts still fire, late by at most 2·tolerance / |ds/dt|, ≈ 2 % of the p
 interval; see :mod:`sunsim.events.simulator`). Entering or leaving saturation is never deferred. It keeps the lamp ripple and the
 slow ghost drift (far below threshold) from forcing an update of every pixel at every step."""
 
+RIPPLE_MARGIN = 1.25
+"""The default static tolerance is at least this × the lamp's peak-to-peak short-term ripple
+(2 × STI, relative), so that the sub-threshold ripple alone never forces a pixel update: far
+below the 0.22 ln threshold it makes no events itself (the noise model does not couple to it),
+and following it would touch every lit pixel every few frames. With the Sun-E scenes' 0.3 % STI
+the tolerance is 7.5e-3 (3.4 % of the threshold): crossings of the deferred input are late by at
+most 2·tolerance / |ds/dt|, 7 % of a pixel's event interval (10 µs on the sun's rim)."""
+
 Progress = Callable[[float, int], None]
 """progress(simulated time [s] since the start of the run, events so far)."""
 
@@ -117,6 +125,14 @@ def ghost_table(renderer: Any, times: np.ndarray) -> dict[str, np.ndarray]:
     return {k: np.asarray(v, dtype=np.int64 if k in ("ghost_id", "surface_a", "surface_b") else np.float64) for k, v in rows.items()}
 
 
+def default_static_tolerance(scene: Scene, params: Any) -> float:
+    """The static tolerance :func:`simulate` uses (relative input change): :data:`STATIC_TOLERANCE`
+    × the smaller threshold, raised to :data:`RIPPLE_MARGIN` × the lamp's peak-to-peak ripple."""
+    ins = scene.config.sun.instability
+    ripple = 2.0 * float(ins.short_term) if ins is not None else 0.0
+    return max(STATIC_TOLERANCE * min(params.threshold_on, params.threshold_off), RIPPLE_MARGIN * ripple)
+
+
 def simulate(
     scene: Scene,
     path: str | Path,
@@ -135,11 +151,12 @@ def simulate(
     irradiance_of: Callable[[Any], Callable[[float], np.ndarray]] | None = None,
     pixel_overrides: dict[str, Any] | None = None,
     metadata: dict[str, Any] | None = None,
+    policy: Any = None,
 ) -> SimulationSummary:
     """Simulate ``scene`` from ``start`` for ``duration`` seconds (default: to the end) into ``path``.
 
-    ``static_tolerance`` (relative input change; default :data:`STATIC_TOLERANCE` × threshold)
-    and ``background_interval`` [s] (default :data:`sunsim.optics.render.BACKGROUND_INTERVAL`)
+    ``static_tolerance`` (relative input change; default :data:`STATIC_TOLERANCE` × threshold,
+    at least :data:`RIPPLE_MARGIN` × the lamp's peak-to-peak ripple) and ``background_interval`` [s] (default :data:`sunsim.optics.render.BACKGROUND_INTERVAL`)
     trade a bounded, measured error for speed; 0 and 0 give the exact pipeline.
 
     ``resolution_scale`` < 1 simulates a binned preview (e.g. 0.25: 320×180 samples of the
@@ -150,11 +167,13 @@ def simulate(
     renderer with or without barrel flare; ``irradiance_of(renderer)`` returns the irradiance(t)
     [W/m²] callable to use instead of ``renderer.total_at``; ``pixel_overrides`` replaces fields
     of the :class:`~sunsim.events.biases.PixelParams`; ``metadata`` is merged into the file's.
+    ``policy`` is the event simulator's step policy (default
+    :class:`~sunsim.events.simulator.FrameSteps`: frames with per-pixel substeps).
     """
     from dataclasses import replace
 
     from sunsim.events.biases import pixel_params_from
-    from sunsim.events.simulator import EventSimulator
+    from sunsim.events.simulator import EventSimulator, FrameSteps
     from sunsim.io.events_h5 import EventWriter, scene_config_texts, scene_metadata
     from sunsim.optics.render import Renderer
     from sunsim.scene.telemetry import sample_times, telemetry
@@ -181,8 +200,9 @@ def simulate(
     irradiance = _TimedIrradiance(renderer.total_at if irradiance_of is None else irradiance_of(renderer))
     sim = EventSimulator(irradiance, params, t_end, t_start=start, seed=scene.seed,
                          hot_pixel_filter=hot_pixel_filter, backend=backend,
-                         static_tolerance=(STATIC_TOLERANCE * min(params.threshold_on, params.threshold_off)
-                                           if static_tolerance is None else float(static_tolerance)))
+                         policy=FrameSteps() if policy is None else policy,
+                         static_tolerance=(default_static_tolerance(scene, params) if static_tolerance is None
+                                           else float(static_tolerance)))
     tel_times = sample_times(scene.duration, scene.config.scene.telemetry_interval)
     tel = telemetry(scene, tel_times)
     meta = scene_metadata(scene)

@@ -22,7 +22,7 @@ from sunsim.events.photo import (
 from sunsim.events.pixel import PixelState
 from sunsim.events.readout import ReadoutLimiter
 from sunsim.events.reference import StepStats
-from sunsim.events.simulator import EventSimulator, FixedSteps, SimStats, StepPolicy
+from sunsim.events.simulator import EventSimulator, FixedSteps, FrameSteps, SimStats, StepPolicy
 from sunsim.events.synthetic import MovingSpot, Ramp, Steps
 
 __all__ = [
@@ -30,6 +30,7 @@ __all__ = [
     "MODEL_LIMITS",
     "EventSimulator",
     "FixedSteps",
+    "FrameSteps",
     "HotPixelFilterConfig",
     "MovingSpot",
     "OnlineHotPixelFilter",

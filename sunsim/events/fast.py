@@ -24,6 +24,12 @@ with ``static_tolerance > 0`` input changes below the tolerance are additionally
 they accumulate past it (an error ≤ tolerance in ln units); a pixel entering or leaving
 saturation always takes its new input (deferring it would skip or delay the reset).
 
+Per-pixel substeps (``sub_dlog``, ``sub_dt`` of :func:`process_step`): a frame-to-frame step
+can be long (a millisecond) while a pixel on the sun's rim sees its input change by several
+thresholds in it; that pixel alone is advanced in short substeps (the same arithmetic, its input
+linear in ln I between the frames), so the timing bound of :mod:`sunsim.events.simulator`
+holds per pixel, not per frame. With one substep the arithmetic is the reference's.
+
 Events are buffered in row-major pixel order and sorted by :func:`pack_sorted`. A pixel
 emitting more than :data:`PIXEL_MAX` events in one step is reported as an error (the step
 policy prevents it).
@@ -45,7 +51,7 @@ __all__ = ["PIXEL_MAX", "PRM_FIELDS", "SEG", "check_segments", "n_segments", "pa
 PIXEL_MAX = 4096
 """Most events one pixel may emit in one step (the output buffer keeps this much headroom)."""
 
-(L_IN, L_F, HP, REF, REL, TN, RATE, T_LAST, C_ON, C_OFF, HOT, CTR) = range(12)
+(L_IN, L_F, HP, REF, REL, TN, RATE, T_LAST, C_ON, C_OFF, HOT, CTR, RAW) = range(13)
 """Columns of the state record (:data:`sunsim.events.pixel.RECORD_FIELDS`)."""
 PRM_FIELDS = ("gain", "dark", "esat32", "tau_a", "tau_b", "tau_hp", "inv_tau_hp", "leak_rate", "leak_slope", "shot_rate", "inv_shot_knee", "refractory")
 """Order of :class:`sunsim.events.pixel.ModelConstants` fields in the ``prm`` array."""
@@ -115,7 +121,7 @@ def _safe(lf, l_in, hp, ref, rel, con, coff, tau, inv_tau_hp, sat, t1):
 
 @nb.njit(cache=True, error_model="numpy")
 def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, prm, width, height,
-                 changed, seg_next, seg_safe, ox, oy, ot, op, n, seg_start, stats):
+                 changed, seg_next, seg_safe, ox, oy, ot, op, n, seg_start, stats, sub_dlog, sub_dt):
     """Advance every segment that needs it from t0 to t1; resumable: returns (n, segment, err).
 
     ``segment == n_segments`` when the step is complete; otherwise fewer than
@@ -129,7 +135,13 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     irradiance (float32 [W/m²]); ``rec``, ``e_held``, ``t_due``, ``t_safe`` the
     :class:`~sunsim.events.pixel.PixelState` arrays; ``key`` noise key; ``prm`` the
     :data:`PRM_FIELDS` constants; ``changed``, ``seg_next``, ``seg_safe`` per-segment flags and
-    minima [s]; ``ox``, ``oy``, ``ot`` [µs], ``op`` output buffers, ``n`` events already in them.
+    minima [s]; ``ox``, ``oy``, ``ot`` [µs], ``op`` output buffers, ``n`` events already in them;
+    ``sub_dlog`` [ln] and ``sub_dt`` [s] the per-pixel substep limits (``inf`` = one substep,
+    the whole step, as the reference takes it): an updated pixel splits the step into
+    ceil(|Δ ln I| / sub_dlog) equal substeps, and into at least ceil(dt / sub_dt) while its
+    input changes or it may cross a threshold (``t_safe`` ≤ t1), its input ramping linearly in
+    ln I over the step. Only the pixels that need them pay for short substeps, so the caller's
+    steps (frames) can be long.
 
     The pixel update is written out inline (not as a function taking arrays): numba reference-
     counts array arguments of calls, which would cost more than the update itself.
@@ -140,7 +152,8 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     tau_a, tau_b, tau_hp, inv_tau_hp = prm[P_TAU_A], prm[P_TAU_B], prm[P_TAU_HP], prm[P_INV_TAU_HP]
     leak, leak_slope, shot, inv_shotk, refr = prm[P_LEAK], prm[P_LEAK_SLOPE], prm[P_SHOT], prm[P_INV_SHOTK], prm[P_REFR]
     dt = t1 - t0
-    inv_dt = 1.0 / dt
+    csat = np.float64(esat) * gain + dark
+    lsat = math.log(csat)
     c_new = np.empty(SEG, np.float32)
     cand = np.empty(SEG, np.bool_)
     due_row = t_due
@@ -201,84 +214,133 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                 sat1 = c1 >= esat
                 cur1 = np.float64(c1) * gain + dark
                 l1 = l0 if c1 == ch else math.log(cur1)
-                lk = leak + leak_slope * cur1
-                other = shot / (1.0 + cur1 * inv_shotk) + rec[p, HOT]
-                r1 = 0.0 if sat1 else lk + other
-                if r1 != r0:  # noise clock: stop, start or rescale
-                    if r1 == 0.0:
-                        tn = np.inf
-                    elif r0 == 0.0:
-                        tn = t0 + _exp_draw(key, pix, kc) / r1
-                        kc += np.uint64(1)
-                    elif tn > t0:
-                        tn = t0 + (tn - t0) * (r0 / r1)
-                tau = tau_a / cur1 + tau_b
-                lf1, hp1 = _cascade(lf, hp, l0, l1, dt, inv_dt, tau, tau_hp, em1h)
-                s0 = lf - hp
-                s1 = lf1 - hp1
-                ds = s1 - s0
-                if sat1 or not rel < t1:  # saturated or blind all step: held in reset
-                    ref = s1
-                elif rel <= t0 and tn > t1 and -c_off < s1 - ref < c_on:
-                    pass  # available all step, no crossing, no noise event
+                # per-pixel substeps: the input ramps linearly in ln of the unclipped irradiance
+                # (clipped at saturation) over the step; a pixel takes ceil(|Δ ln| / sub_dlog)
+                # equal substeps, and at least ceil(dt / sub_dt) while its input changes or it may
+                # cross a threshold
+                raw0 = rec[p, RAW]
+                raw1 = np.float64(e1[p])
+                if c1 == ch:
+                    u0 = u1 = l0
+                    if sat1:
+                        rec[p, RAW] = raw1
                 else:
-                    tc = t0
-                    if rel > t0:  # released in this step
-                        tc = rel
-                        ref = s0 + ds * ((rel - t0) * inv_dt)
-                    n_pix = 0
-                    fired_sig = False
-                    while True:
-                        if tn < tc:  # the noise time fell while blind: draw anew
-                            tn = tc + _exp_draw(key, pix, kc) / r1
+                    u0 = math.log(raw0 * gain + dark) if raw0 > ch else l0
+                    u1 = math.log(raw1 * gain + dark) if sat1 else l1
+                    rec[p, RAW] = raw1
+                nsub = 1
+                dl = abs(u1 - u0)
+                if dl > sub_dlog:
+                    nsub = min(int(math.ceil(dl / sub_dlog)), 100000)
+                if dt > sub_dt and (c1 != ch or t_safe[p] <= t1):
+                    nt = int(math.ceil(dt / sub_dt))
+                    if nt > nsub and rel <= t0 and tn > t1 and u0 == l0 and u1 == l1 and not sat1:
+                        # no event possible in the step: a first-order low-pass stays within the
+                        # hull of its start and its input, so s = l_f - b is bounded by these
+                        lf_lo = min(lf, min(l0, l1))
+                        lf_hi = max(lf, max(l0, l1))
+                        if lf_lo - max(hp, lf_hi) > ref - c_off and lf_hi - min(hp, lf_lo) < ref + c_on:
+                            nt = nsub
+                    nsub = max(nsub, nt)
+                e1h = em1h if nsub == 1 else math.expm1(-(dt / nsub) / tau_hp)
+                tb = t0
+                xb = l0
+                tau = 0.0
+                for k in range(nsub):
+                    last = k == nsub - 1
+                    ta = tb
+                    xa = xb
+                    if last:
+                        tb, xb, curb, satb = t1, l1, cur1, sat1
+                    else:
+                        tb = t0 + dt * ((k + 1) / nsub)
+                        ub = u0 + (u1 - u0) * ((k + 1) / nsub)
+                        satb = ub >= lsat
+                        xb = lsat if satb else ub
+                        curb = csat if satb else math.exp(xb)
+                    dtk = tb - ta
+                    inv_dtk = 1.0 / dtk
+                    lk = leak + leak_slope * curb
+                    other = shot / (1.0 + curb * inv_shotk) + rec[p, HOT]
+                    r1 = 0.0 if satb else lk + other
+                    if r1 != r0:  # noise clock: stop, start or rescale
+                        if r1 == 0.0:
+                            tn = np.inf
+                        elif r0 == 0.0:
+                            tn = ta + _exp_draw(key, pix, kc) / r1
                             kc += np.uint64(1)
-                        d1 = s1 - ref
-                        on = d1 >= c_on
-                        t_sig = np.inf
-                        if on:
-                            t_sig = t0 + dt * ((ref + c_on - s0) / ds)
-                        elif d1 <= -c_off:
-                            t_sig = t0 + dt * ((ref - c_off - s0) / ds)
-                        t_sig = max(t_sig, tc)
-                        noise = tn <= t_sig
-                        te = tn if noise else t_sig
-                        if not te <= t1:
-                            break
-                        if noise:
-                            pol = _u01(key, pix, kc) < (lk + 0.5 * other) / r1
-                            tn = te + _exp_draw(key, pix, kc + np.uint64(1)) / r1
-                            kc += np.uint64(2)
-                            stats[1] += 1
-                        else:
-                            pol = on
-                            fired_sig = True
-                            stats[0] += 1
-                        if n_pix >= PIXEL_MAX:
-                            return n, sg, 1
-                        ox[n] = x
-                        oy[n] = y
-                        ot[n] = math.floor(te * 1e6)
-                        op[n] = 1 if pol else 0
-                        n += 1
-                        n_pix += 1
-                        rel = te + refr
-                        if rel < t1:
+                        elif tn > ta:
+                            tn = ta + (tn - ta) * (r0 / r1)
+                        r0 = r1
+                    tau = tau_a / curb + tau_b
+                    lf1, hp1 = _cascade(lf, hp, xa, xb, dtk, inv_dtk, tau, tau_hp, e1h)
+                    s0 = lf - hp
+                    s1 = lf1 - hp1
+                    ds = s1 - s0
+                    if satb or not rel < tb:  # saturated or blind all substep: held in reset
+                        ref = s1
+                    elif rel <= ta and tn > tb and -c_off < s1 - ref < c_on:
+                        pass  # available all substep, no crossing, no noise event
+                    else:
+                        tc = ta
+                        if rel > ta:  # released in this substep
                             tc = rel
-                            ref = s0 + ds * ((rel - t0) * inv_dt)
-                        else:
-                            ref = s1
-                            break
-                    if fired_sig and abs(ds) > stats[2]:
-                        stats[2] = abs(ds)
-                ts = _safe(lf1, l1, hp1, ref, rel, c_on, c_off, tau, inv_tau_hp, sat1, t1)
+                            ref = s0 + ds * ((rel - ta) * inv_dtk)
+                        n_pix = 0
+                        fired_sig = False
+                        while True:
+                            if tn < tc:  # the noise time fell while blind: draw anew
+                                tn = tc + _exp_draw(key, pix, kc) / r1
+                                kc += np.uint64(1)
+                            d1 = s1 - ref
+                            on = d1 >= c_on
+                            t_sig = np.inf
+                            if on:
+                                t_sig = ta + dtk * ((ref + c_on - s0) / ds)
+                            elif d1 <= -c_off:
+                                t_sig = ta + dtk * ((ref - c_off - s0) / ds)
+                            t_sig = max(t_sig, tc)
+                            noise = tn <= t_sig
+                            te = tn if noise else t_sig
+                            if not te <= tb:
+                                break
+                            if noise:
+                                pol = _u01(key, pix, kc) < (lk + 0.5 * other) / r1
+                                tn = te + _exp_draw(key, pix, kc + np.uint64(1)) / r1
+                                kc += np.uint64(2)
+                                stats[1] += 1
+                            else:
+                                pol = on
+                                fired_sig = True
+                                stats[0] += 1
+                            if n_pix >= PIXEL_MAX:
+                                return n, sg, 1
+                            ox[n] = x
+                            oy[n] = y
+                            ot[n] = math.floor(te * 1e6)
+                            op[n] = 1 if pol else 0
+                            n += 1
+                            n_pix += 1
+                            rel = te + refr
+                            if rel < tb:
+                                tc = rel
+                                ref = s0 + ds * ((rel - ta) * inv_dtk)
+                            else:
+                                ref = s1
+                                break
+                        if fired_sig and abs(ds) > stats[2]:
+                            stats[2] = abs(ds)
+                    lf = lf1
+                    hp = hp1
+                ts = _safe(lf, l1, hp, ref, rel, c_on, c_off, tau, inv_tau_hp, sat1, t1)
                 due = rel if rel > t1 else min(ts, tn)
                 rec[p, L_IN] = l1
-                rec[p, L_F] = lf1
-                rec[p, HP] = hp1
+                rec[p, L_F] = lf
+                rec[p, HP] = hp
                 rec[p, REF] = ref
                 rec[p, REL] = rel
                 rec[p, TN] = tn
-                rec[p, RATE] = r1
+                rec[p, RATE] = r0
                 rec[p, T_LAST] = t1
                 t_safe[p] = ts
                 t_due[p] = due

@@ -21,7 +21,7 @@ import numpy as np
 from sunsim.events.biases import PixelParams
 from sunsim.events.dtype import EVENT_DTYPE
 from sunsim.events.noise import PixelConstants, draw_constants
-from sunsim.events.pixel import ModelConstants, PixelState, init_state
+from sunsim.events.pixel import RAW_SLOT, ModelConstants, PixelState, clipped_irradiance, current_of, init_state
 from sunsim.events.reference import StepStats, max_relative_change, reference_step
 
 
@@ -59,13 +59,23 @@ class PixelArray:
         Fast path only: relative input change [dimensionless, ≈ ln units] below which a pixel's
         input is held (0 = exact). Use > 0 for noisy (Monte-Carlo) irradiance; the held input then
         lags the true one by at most this much.
+    sub_dlog, sub_dt:
+        Substep limits [ln], [s] (``inf`` = off): within a step the input ramps linearly in
+        ln I, and a pixel is advanced in substeps of at most ``sub_dlog`` change and, while its
+        input changes or it may cross a threshold, at most ``sub_dt`` long. The fast path
+        chooses them per pixel (:func:`sunsim.events.fast.process_step`); the numpy reference
+        splits the whole step into the largest count any pixel needs (same model, finer steps).
     """
 
-    def __init__(self, params: PixelParams, seed: int = 0, backend: str = "auto", static_tolerance: float = 0.0):
+    def __init__(self, params: PixelParams, seed: int = 0, backend: str = "auto", static_tolerance: float = 0.0,
+                 sub_dlog: float = math.inf, sub_dt: float = math.inf):
         self.params = params
         self.seed = int(seed)
         self.backend = _choose(backend)
         self.static_tolerance = float(static_tolerance)
+        if not (sub_dlog > 0 and sub_dt > 0):
+            raise ValueError("sub_dlog and sub_dt must be > 0 (inf = no substeps)")
+        self.sub_dlog, self.sub_dt = float(sub_dlog), float(sub_dt)
         self.consts: PixelConstants = draw_constants(params, self.seed)
         self.state: PixelState | None = None
         self._checked = False
@@ -113,7 +123,7 @@ class PixelArray:
         if not t1 > st.t:
             raise ValueError(f"step must end after {st.t} s, got {t1}")
         if self.backend == "numpy":
-            return reference_step(st, e1_w_m2, t1, self.params, self.consts)
+            return self._reference_step(e1_w_m2, float(t1))
         return self._fast_step(e1_w_m2, t1, checked)
 
     def earliest_crossing(self) -> float:
@@ -122,6 +132,48 @@ class PixelArray:
         if self.backend == "numpy":
             return float(st.t_safe.min())
         return float(self._seg_safe.min())
+
+    # ---- reference path -----------------------------------------------------------------
+    def _reference_step(self, e1_w_m2: np.ndarray, t1: float) -> tuple[np.ndarray, StepStats]:
+        """The numpy step; with substeps, the whole array in n equal substeps, the input
+        interpolated linearly in ln I (n = the most any pixel needs, see the class docstring)."""
+        st, p = self.state, self.params
+        t0 = st.t
+        e1 = np.asarray(e1_w_m2, dtype=np.float32).reshape(-1)
+        c1, sat1 = clipped_irradiance(e1, p)
+        ch = st.e_held
+        raw = st.record[:, RAW_SLOT]
+        moved = c1 != ch
+        # the ln-I ramp of the substeps runs on the unclipped irradiance (see fast.process_step)
+        u0 = np.log(current_of(np.where(moved & (raw > ch), raw, ch).astype(np.float32), p))
+        u1 = np.where(moved, np.log(current_of(np.where(sat1, e1, c1), p)), u0)
+        n = 1
+        if np.isfinite(self.sub_dlog):
+            n = max(n, math.ceil(float(np.max(np.abs(u1 - u0), initial=0.0)) / self.sub_dlog))
+        if t1 - t0 > self.sub_dt and (np.any(moved) or float(st.t_safe.min(initial=np.inf)) <= t1):
+            n = max(n, math.ceil((t1 - t0) / self.sub_dt))
+        update_raw = moved | sat1
+        if n == 1:
+            out = reference_step(st, e1_w_m2, t1, p, self.consts)
+            raw[update_raw] = e1[update_raw]
+            return out
+        parts, totals = [], np.zeros(5)
+        for k in range(1, n + 1):
+            if k == n:
+                e_k, t_k = c1, t1
+            else:
+                g = k / n
+                cur = np.exp(u0 + (u1 - u0) * g)  # photocurrent [A] on the ln ramp
+                e_k = np.where(moved, ((cur - p.dark_current) / p.gain).astype(np.float32), ch)
+                t_k = t0 + (t1 - t0) * g
+            ev, s = reference_step(st, e_k, t_k, p, self.consts)
+            parts.append(ev)
+            totals += (s.n_signal, s.n_noise, 0.0, 0.0, s.pixels_updated)
+            totals[2] = max(totals[2], s.ds_fire)
+        raw[update_raw] = e1[update_raw]
+        events = np.concatenate(parts)
+        return events, StepStats(int(totals[0]), int(totals[1]), float(totals[2]), float(st.t_safe.min(initial=np.inf)),
+                                 int(totals[4]) // n)
 
     # ---- fast path ----------------------------------------------------------------------
     def _setup_fast(self) -> None:
@@ -166,7 +218,7 @@ class PixelArray:
                 e1, st.t, float(t1), em1h, np.float32(self.static_tolerance), self._edark32,
                 st.record, st.e_held, st.t_due, st.t_safe, c.key,
                 self._prm, p.width, p.height, self._changed, self._seg_next, self._seg_safe,
-                self._ox, self._oy, self._ot, self._op, 0, seg, stats)
+                self._ox, self._oy, self._ot, self._op, 0, seg, stats, self.sub_dlog, self.sub_dt)
             if err:
                 raise RuntimeError(f"a pixel emitted more than {PIXEL_MAX} events in one step; use a shorter maximum step")
             if n:

@@ -35,7 +35,11 @@ SAFETY = 0.999
 RECORD_FIELDS = ("l_in", "l_f", "hp", "ref", "release", "t_noise", "rate", "t_last", "c_on", "c_off", "hot", "ctr")
 """Columns of the per-pixel state record (see :class:`PixelState`)."""
 RECORD_WIDTH = 16
-"""float64 slots per pixel record (128 bytes: two cache lines; slots 12..15 unused)."""
+"""float64 slots per pixel record (128 bytes: two cache lines; slots 13..15 unused)."""
+RAW_SLOT = 12
+"""Record slot of the unclipped irradiance the pixel last took [W/m²] (the start of the ln-I ramp
+of substeps, so that a pixel entering or leaving saturation inside a long step does so on time;
+not updated while the pixel stays saturated)."""
 
 
 def _aligned_records(n: int) -> np.ndarray:
@@ -246,5 +250,6 @@ def init_state(e0_w_m2: np.ndarray, t0: float, params: PixelParams, consts: Pixe
     with np.errstate(divide="ignore"):
         st.t_noise[:] = np.where(rate > 0, t0 + (-np.log(u)) / rate, np.inf)
     st.t_last[:] = t0
+    st.record[:, RAW_SLOT] = np.asarray(e0_w_m2, dtype=np.float32).reshape(-1)
     st.t_due[:] = st.t_noise
     return st

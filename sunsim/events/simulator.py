@@ -17,6 +17,16 @@ fired), capped by timing_tolerance while anything changes and by ``growth`` · d
 changing and no pixel able to fire, dt grows up to dt_max (noise events are scheduled exactly and
 need no small steps).
 
+Frame policy (:class:`FrameSteps`, the default of :func:`sunsim.simulate`). The irradiance is
+evaluated at frames only (≈ 1 ms apart while the sun moves, up to ``dt_max`` while the input only
+drifts); every pixel that needs it is advanced in its own substeps (``max_dlog`` per substep,
+``timing_tolerance`` long while it may fire), its input a linear ramp in ln I between frames, so
+the bound below holds per substep. The ramp adds the error of linearising ln I over a whole frame
+(ε ≲ frame_dlog²/32 ln for a blurred edge): measured against 5 µs fixed steps on a moving spot
+(tests/events/test_events_frames.py), median 6–10 µs, 99 % of rim events within the timing
+tolerance, none later than one frame (slow, dim photoreceptors in the trailing relaxation), with
+13× fewer irradiance evaluations than the global policy below.
+
 Timing-error bound: a threshold crossing is timed by linear interpolation of the filtered
 signal inside its step, so for the signal as computed its error is below the step length; and
 steps that contain signal events are ≤ timing_tolerance (they involve an input change or a
@@ -77,6 +87,33 @@ class StepPolicy:
     def __post_init__(self) -> None:
         if not (0 < self.dt_min <= self.timing_tolerance <= self.dt_max and self.max_dlog > 0 and self.growth > 1):
             raise ValueError("need 0 < dt_min <= timing_tolerance <= dt_max, max_dlog > 0 and growth > 1")
+
+
+@dataclass(frozen=True)
+class FrameSteps(StepPolicy):
+    """Frame-to-frame steps with per-pixel substeps (the policy :func:`sunsim.simulate` uses).
+
+    The irradiance is evaluated only at frame times; between two frames each pixel's input
+    ramps linearly in ln I, and a pixel is advanced in substeps of at most ``max_dlog`` change
+    and, while its input changes or it may cross a threshold, at most ``timing_tolerance`` long
+    (:class:`~sunsim.events.model.PixelArray` ``sub_dlog``/``sub_dt``): the event-timing bound
+    of the module docstring then holds per pixel, and the frames themselves are limited only by
+    how well a linear ramp in ln I follows the true input: a frame changes no pixel's ln I by
+    more than ``frame_dlog`` and lasts at most ``frame_interval`` while anything changes.
+    """
+
+    frame_dlog: float = 1.0
+    """Largest change of any pixel's ln I per frame [ln]."""
+    frame_interval: float = 1e-3
+    """Longest frame while the input changes by more than ``slow_dlog`` per frame [s]."""
+    slow_dlog: float = 0.05
+    """Frames whose largest change is below this [ln] may grow up to ``dt_max`` (slow flare and
+    ghost drift: a linear ramp in ln I follows it closely over the longer frame)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (0 <= self.slow_dlog < self.frame_dlog and self.dt_min <= self.frame_interval <= self.dt_max):
+            raise ValueError("need 0 <= slow_dlog < frame_dlog and dt_min <= frame_interval <= dt_max")
 
 
 @dataclass(frozen=True)
@@ -154,7 +191,8 @@ class EventSimulator:
         self.t_start, self.t_end, self.chunk = float(t_start), float(t_end), float(chunk)
         self.policy = policy
         self.static_tolerance = float(static_tolerance)
-        self.pixels = PixelArray(params, seed=seed, backend=backend, static_tolerance=static_tolerance)
+        sub = dict(sub_dlog=policy.max_dlog, sub_dt=policy.timing_tolerance) if isinstance(policy, FrameSteps) else {}
+        self.pixels = PixelArray(params, seed=seed, backend=backend, static_tolerance=static_tolerance, **sub)
         self.readout = ReadoutLimiter(params.max_event_rate, params.readout_policy, params.drop_window) if readout else None
         cfg = HotPixelFilterConfig() if hot_pixel_filter is True else (hot_pixel_filter or None)
         self.hot_filter = OnlineHotPixelFilter(params.width, params.height, cfg) if cfg else None
@@ -211,7 +249,10 @@ class EventSimulator:
         """Choose and check the next step end: (t1, irradiance at t1, max |Δ ln I|)."""
         pol, arr = self.policy, self.pixels
         fixed = isinstance(pol, FixedSteps)
-        if not fixed:
+        frames = isinstance(pol, FrameSteps)
+        max_dlog = pol.frame_dlog if frames else pol.max_dlog
+        longest = pol.frame_interval if frames else pol.timing_tolerance
+        if not (fixed or frames):  # per-pixel substeps find relaxation crossings themselves
             crossing = arr.earliest_crossing()
             if crossing < t + dt:
                 dt = min(dt, max(crossing - t, 0.0) + pol.timing_tolerance)
@@ -227,18 +268,24 @@ class EventSimulator:
             step = t1 - t
             if fixed or step <= pol.dt_min * 1.000001:
                 return t1, e1, dlog
-            too_big = dlog > pol.reject_slack * pol.max_dlog
-            too_long = dlog > 0 and step > pol.timing_tolerance * 1.000001
+            too_big = dlog > pol.reject_slack * max_dlog
+            too_long = dlog > (pol.slow_dlog if frames else 0.0) and step > longest * 1.000001
             if not (too_big or too_long):
                 return t1, e1, dlog
             self.stats.rejected += 1
-            shrink = pol.safety * pol.max_dlog / dlog if too_big else 1.0
-            dt = max(pol.dt_min, min(step * min(0.5, shrink), pol.timing_tolerance if too_long else step))
+            shrink = pol.safety * max_dlog / dlog if too_big else 1.0
+            dt = max(pol.dt_min, min(step * min(0.5, shrink), longest if too_long else step))
 
     def _next_dt(self, step: float, dlog: float, ds_fire: float, n_signal: int) -> float:
         pol = self.policy
         if isinstance(pol, FixedSteps):
             return pol.dt
+        if isinstance(pol, FrameSteps):
+            if dlog < pol.slow_dlog:
+                dt = pol.dt_max
+            else:
+                dt = min(pol.frame_interval, pol.safety * pol.frame_dlog * step / dlog)
+            return min(max(dt, pol.dt_min), pol.dt_max, pol.growth * step)
         change = max(dlog, ds_fire)
         if dlog > 0 or n_signal > 0:
             dt = pol.timing_tolerance if change == 0 else min(pol.timing_tolerance, pol.safety * pol.max_dlog * step / change)

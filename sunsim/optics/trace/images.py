@@ -136,10 +136,12 @@ def compose_window(images: list[PathImage], grid: SensorGrid, shifts_px: list[tu
     is a multiple of the image's level, so the level grids and the upsampling inside it are
     those of the full sensor, and the result equals :func:`compose` up to float32 rounding
     (compose is linear in the images). Cheap for small, fine-level images (the direct image,
-    focused ghosts); a wide coarse image costs as much as :func:`compose`."""
+    focused ghosts); when the windows add up to more than half the sensor it composes all the
+    images on the whole sensor at once instead (the same sum, cheaper)."""
     groups: dict[tuple[str, int], list[int]] = {}
     for n, im in enumerate(images):  # one window per path (its images at both keyframes)
         groups.setdefault((im.name, im.level), []).append(n)
+    windows = []
     for (_, b), members in groups.items():
         x_lo = y_lo = 1 << 60
         x_hi = y_hi = -(1 << 60)
@@ -151,8 +153,12 @@ def compose_window(images: list[PathImage], grid: SensorGrid, shifts_px: list[tu
             x_hi, y_hi = max(x_hi, b * (ix + w + 3)), max(y_hi, b * (iy + h + 3))
         x_lo, y_lo = max(0, x_lo), max(0, y_lo)
         x_hi, y_hi = min(grid.width, x_hi), min(grid.height, y_hi)
-        if x_lo >= x_hi or y_lo >= y_hi:
-            continue
+        if x_lo < x_hi and y_lo < y_hi:
+            windows.append((b, members, x_lo, y_lo, x_hi, y_hi))
+    if sum((w[4] - w[2]) * (w[5] - w[3]) for w in windows) > grid.width * grid.height // 2:
+        # the windows cover much of the sensor: one canvas per level for all is cheaper
+        return compose(images, grid, shifts_px, weights, out=out)
+    for b, members, x_lo, y_lo, x_hi, y_hi in windows:
         sub = SensorGrid(x_hi - x_lo, y_hi - y_lo, grid.pitch_mm, grid.cx - x_lo, grid.cy - y_lo)
         moved = [PathImage(im.name, im.kind, im.i, im.j, b, im.x0 - x_lo // b, im.y0 - y_lo // b, im.data,
                            im.jacobian, im.power_w, im.extra) for im in (images[n] for n in members)]

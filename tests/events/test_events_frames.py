@@ -1,0 +1,96 @@
+"""Frame-to-frame steps with per-pixel substeps (:class:`FrameSteps`, what ``sunsim.simulate``
+uses) against a fine fixed-step run: same events, the same timing bound as the global adaptive
+policy, with far fewer irradiance evaluations."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from events_helpers import per_pixel
+
+from sunsim.events import EventSimulator, FixedSteps, FrameSteps, MovingSpot, PixelArray, PixelParams, StepPolicy
+
+
+def _matched_errors(ev_a, ev_f, width):
+    a, f = per_pixel(ev_a, width), per_pixel(ev_f, width)
+    keys = set(a) | set(f)
+    same = [k for k in keys if k in a and k in f and a[k].size == f[k].size]
+    fast, errs = [], []
+    for k in same:
+        gaps = np.diff(f[k].astype(float))
+        local = np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf])
+        err = np.abs(a[k] - f[k])
+        fast.append(err[local <= 2000])
+        errs.append(err)
+    return len(same) / max(len(keys), 1), np.concatenate(fast), np.concatenate(errs)
+
+
+def test_frames_with_substeps_match_fine_fixed_steps_within_the_timing_bound(backend):
+    p = PixelParams.nominal(64, 32, leak_rate=0.0, shot_rate=0.0, hot_pixel_fraction=0.0)
+    spot = MovingSpot((32, 64), 12.0, 16.0, 600.0, 0.0, 9.0, 1.5, 5e5, 1e-2)
+    irr = lambda t: spot(min(t, 0.04))  # moves 24 px, then stops (the trail relaxes)
+    t_end = 0.06
+    policy = FrameSteps()
+    kw = dict(seed=4, backend=backend, hot_pixel_filter=False, readout=False, chunk=t_end)
+    fine = EventSimulator(irr, p, t_end, policy=FixedSteps(dt=5e-6), **kw)
+    adaptive = EventSimulator(irr, p, t_end, policy=StepPolicy(), **kw)
+    frames = EventSimulator(irr, p, t_end, policy=policy, record_steps=True, **kw)
+    ev_f, ev_s = fine.events(), frames.events()
+    adaptive.events()
+    assert ev_f.size > 5000
+    # far fewer frames than the global adaptive policy needs steps
+    assert frames.stats.evaluations < adaptive.stats.evaluations / 2.5, (frames.stats.evaluations, adaptive.stats.evaluations)
+    assert abs(ev_s.size - ev_f.size) <= 0.01 * ev_f.size
+    share, fast, errs = _matched_errors(ev_s, ev_f, p.width)
+    assert share >= 0.94
+    # Rim pixels (same-pixel interval <= 2 ms): typically within the substep length (the timing
+    # tolerance) + the fine run's 5 µs + 1 µs; the linear ramp in ln I between frames adds
+    # ε/|ds/dt| (ε ≲ frame_dlog²/32 ln), which for dim, slow photoreceptors in the trailing
+    # relaxation reaches a fraction of a frame, never a whole frame.
+    bound_us = policy.timing_tolerance * 1e6 + 5 + 1
+    assert fast.size > 0.9 * errs.size
+    assert np.median(errs) <= 12 and np.percentile(fast, 99) <= bound_us, (np.median(errs), np.percentile(fast, 99))
+    assert fast.max() <= policy.frame_interval * 1e6, fast.max()
+
+
+def test_one_substep_is_the_reference_arithmetic():
+    """With steps shorter than the substep limits both backends take one substep: the same events."""
+    pytest.importorskip("numba")
+    p = PixelParams.nominal(48, 16, leak_rate=2.0, shot_rate=2.0, hot_pixel_fraction=0.0)
+    spot = MovingSpot((16, 48), 8.0, 8.0, 300.0, 0.0, 5.0, 1.5, 5e5, 1e-2)
+    times = np.arange(0.0, 0.02, 20e-6)
+    out = {}
+    for backend in ("numpy", "numba"):
+        arr = PixelArray(p, seed=5, backend=backend, sub_dlog=10.0, sub_dt=1e-3)
+        arr.reset(spot(0.0), 0.0)
+        out[backend] = np.concatenate([arr.step(spot(t), float(t))[0] for t in times[1:]])
+    a, b = out["numpy"], out["numba"]
+    assert a.size > 500 and a.size == b.size
+    assert np.array_equal(a["x"], b["x"]) and np.abs(a["t"].astype(np.int64) - b["t"]).max() <= 1
+
+
+def test_substeps_of_both_backends_agree():
+    """Long steps: the fast path's per-pixel substeps and the reference's uniform ones agree."""
+    pytest.importorskip("numba")
+    p = PixelParams.nominal(48, 16, leak_rate=0.0, shot_rate=0.0, hot_pixel_fraction=0.0)
+    spot = MovingSpot((16, 48), 8.0, 8.0, 300.0, 0.0, 5.0, 1.5, 5e5, 1e-2)
+    times = np.arange(0.0, 0.06, 1e-3)
+    out = {}
+    for backend in ("numpy", "numba"):
+        arr = PixelArray(p, seed=5, backend=backend, sub_dlog=0.1, sub_dt=200e-6)
+        arr.reset(spot(0.0), 0.0)
+        out[backend] = np.concatenate([arr.step(spot(min(t, 0.04)), float(t))[0] for t in times[1:]])
+    a, b = out["numpy"], out["numba"]
+    assert a.size > 1000
+    assert abs(a.size - b.size) <= 0.01 * a.size
+    share, fast, _ = _matched_errors(b, a, p.width)
+    assert share >= 0.95 and np.percentile(fast, 95) <= 200
+
+
+def test_frame_policy_rejects_bad_limits():
+    with pytest.raises(ValueError):
+        FrameSteps(frame_dlog=0.0)
+    with pytest.raises(ValueError):
+        FrameSteps(frame_interval=1.0)
+    with pytest.raises(ValueError):
+        PixelArray(PixelParams.nominal(4, 4), sub_dt=0.0)
