@@ -152,6 +152,7 @@ def simulate(
     pixel_overrides: dict[str, Any] | None = None,
     metadata: dict[str, Any] | None = None,
     policy: Any = None,
+    scatter_scale: float = 1.0,
 ) -> SimulationSummary:
     """Simulate ``scene`` from ``start`` for ``duration`` seconds (default: to the end) into ``path``.
 
@@ -163,8 +164,9 @@ def simulate(
     irradiance, each pixel behaving like one real IMX636 pixel at that irradiance), for tests
     and quick looks; 1 is the real 1280×720 IMX636.
 
-    Variants of the physics (used by :mod:`sunsim.validation.v2e_style`): ``scatter`` builds the
-    renderer with or without barrel flare; ``irradiance_of(renderer)`` returns the irradiance(t)
+    Variants of the physics (used by :mod:`sunsim.validation.v2e_style` and the calibration):
+    ``scatter`` builds the renderer with or without barrel flare, ``scatter_scale`` scales the
+    lens file's barrel BSDF; ``irradiance_of(renderer)`` returns the irradiance(t)
     [W/m²] callable to use instead of ``renderer.total_at``; ``pixel_overrides`` replaces fields
     of the :class:`~sunsim.events.biases.PixelParams`; ``metadata`` is merged into the file's.
     ``policy`` is the event simulator's step policy (default
@@ -184,7 +186,7 @@ def simulate(
     if not start < t_end <= scene.duration + 1e-9:
         raise SunsimError(f"--duration must be > 0 and end by the scene's {scene.duration:g} s")
     wall0 = time.perf_counter()
-    renderer = Renderer(scene, resolution_scale, scatter=scatter)
+    renderer = Renderer(scene, resolution_scale, scatter=scatter, scatter_scale=scatter_scale)
     from sunsim.optics.render import BACKGROUND_INTERVAL
 
     renderer.background_interval = BACKGROUND_INTERVAL if background_interval is None else float(background_interval)

@@ -120,6 +120,8 @@ class Renderer:
         Wavelength band edges [nm].
     scatter:
         Include the barrel-scatter flare.
+    scatter_scale:
+        Factor on the barrel's BSDF (reflectance or b0) of the lens file (ablations, calibration).
     broadband:
         Scale images to broadband-equivalent irradiance (see the module docstring).
     keyframe_spacing_deg:
@@ -130,7 +132,8 @@ class Renderer:
 
     def __init__(self, scene, resolution_scale: float = 1.0, *, f_number: float | None = None,
                  quality: Quality | None = None, band_edges_nm=DEFAULT_BAND_EDGES_NM, scatter: bool = True,
-                 broadband: bool = True, keyframe_spacing_deg: float = 0.25, cache_size: int = 8):
+                 broadband: bool = True, keyframe_spacing_deg: float = 0.25, cache_size: int = 8,
+                 scatter_scale: float = 1.0):
         self.scene = scene
         self.rig = scene.rig()
         cam = scene.camera
@@ -149,7 +152,7 @@ class Renderer:
         self.scatter_setup: ScatterSetup | None = None
         if scatter:
             self.scatter_setup = build_scatter(self.lens, self.path_set.packed, self.grid,
-                                               ScatterModel.from_spec(scene.lens.barrel.scatter),
+                                               ScatterModel.from_spec(scene.lens.barrel.scatter).scaled(scatter_scale),
                                                level=max(1, round(16 * s)))
         self.keyframe_spacing_deg = float(keyframe_spacing_deg)
         self._cache: OrderedDict[int, Keyframe] = OrderedDict()

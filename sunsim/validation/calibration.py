@@ -1,30 +1,28 @@
-"""Calibration on Sun-E scene 1 only: one scalar, the background-activity scale, fitted to the
+"""Calibration on Sun-E scene 1 only: one scalar, the barrel's scatter strength, fitted to the
 scene's mean event rate (Table 1: 832.3 kev/s); every other scene is then a prediction.
 
-Why this scalar (reasoning in ``validation/calibration.md``): the IMX636's background activity
-(leak and shot-noise events) has no published value for the Sun-E rig's biases, temperature and
-stray-light level, and it is the term of the event rate that the optics cannot explain. The
-Table 1 rates hardly depend on how long the Sun is on the sensor (scene 2: 20 s, 650 kev/s;
-scene 1: 60 s, 832 kev/s, although the Sun crosses the 8.9° field in ~9 s of either), so most of
-every recording's events come from the whole array all the time, not from the Sun's rim.
+Why this scalar (reasoning and numbers in ``validation/calibration.md``): with the a-priori
+barrel (Lambertian, 4 % — bare black anodise) most of a simulated scene's events come from the
+barrel flare while the Sun is 15–30° off axis: the flare switches on and off across the whole
+sensor as the Sun sweeps, and every pixel fires several times at each edge (scene 1: 3.2 Mev/s
+against the paper's 0.83). How much light the real lens's barrel, threads and retaining rings
+scatter is not published and can vary tenfold between lens mounts; the other unknowns either
+change the rate little (the low-light floor: −9 % per decade) or are pinned by physics and the
+data sheet (thresholds, saturation).
 
-Model. Noise events are a Poisson process per pixel with rate k · r(I) (``r`` = leak + shot at
-the pixel's photocurrent, 0 while saturated; hot pixels are removed by the online filter and
-left out), independent of the signal to first order (a noise event resets the pixel's
-reference, which moves, but hardly adds or removes, signal events). So the simulated rate is
+Fit. MER(k) is monotone in the scale k of the lens file's barrel BSDF (single-scatter flare is
+linear in it); runs of scene 1 at a few scales give samples (k_i, MER_i), a line
+ln MER = a + b ln k is fitted to them by least squares (scipy.optimize.least_squares, relative
+residuals) and solved for the target. The calibrated strength goes into the lens file; the
+calibrated scene-1 run checks the fit. :func:`expected_noise_rate` gives the leak/shot-noise
+share of a rate for the report.
 
-    MER(k) = S + k · B,
-
-with S the signal rate of the run (its events minus the noise expected at the run's own k₀) and
-B the expected noise rate for k = 1, integrated over the sensor from rendered irradiance frames.
-k is the least-squares solution for scene 1's target (bounded ≥ 0); the calibrated sensor file
-multiplies ``leak_rate`` and ``shot_rate`` by k / k₀, keeping their light dependence (the knees).
-The calibrated scene-1 simulation is then run again as a check of the linear model.
+Run: ``python -m sunsim.validation.calibration [--scales 0.25,0.0625] [--scale 0.25]``.
 """
 
 from __future__ import annotations
 
-import json
+import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -36,28 +34,44 @@ SCENE1_MER_KEV_S = 832.3
 
 
 @dataclass(frozen=True)
-class BackgroundCalibration:
-    """Result of :func:`fit_background_scale` (rates in events/s over the full sensor)."""
+class PowerLawFit:
+    """Result of :func:`fit_power_law`: MER = target · (x / x_fit)^slope near the samples."""
 
-    target_ev_s: float
-    measured_ev_s: float
-    """Mean event rate of the scene-1 run [ev/s]."""
-    noise_expected_ev_s: float
-    """Expected noise rate of that run (its own leak/shot rates) [ev/s]."""
-    noise_per_unit_ev_s: float
-    """B: expected noise rate per unit of background scale [ev/s]."""
-    signal_ev_s: float
-    """S = measured − expected noise [ev/s]."""
-    scale_run: float
-    """k₀: the background scale the run used (1 = the a-priori sensor file)."""
-    scale: float
-    """k: the fitted background scale (relative to the a-priori sensor file)."""
-    leak_rate_hz: float
-    shot_rate_hz: float
-    """Calibrated dark rates [Hz] to write into the sensor file."""
+    parameter: str
+    target_kev_s: float
+    samples: list[float]
+    """The sampled parameter values x_i."""
+    rates_kev_s: list[float]
+    """Scene 1's full-sensor MER at each [kev/s]."""
+    slope: float
+    """b = d ln MER / d ln x of the fitted line."""
+    value: float
+    """The calibrated parameter value x_fit."""
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
+
+    def predicted_kev_s(self, x: float) -> float:
+        """MER of the fitted line at ``x`` [kev/s]."""
+        return self.target_kev_s * (x / self.value) ** self.slope
+
+
+def fit_power_law(xs: list[float], rates_kev_s: list[float], target_kev_s: float = SCENE1_MER_KEV_S,
+                  parameter: str = "barrel scatter scale") -> PowerLawFit:
+    """Least-squares line ln MER = a + b ln x through the samples, solved for ``target_kev_s``."""
+    from scipy.optimize import least_squares
+
+    x = np.asarray(xs, dtype=np.float64)
+    r = np.asarray(rates_kev_s, dtype=np.float64)
+    if x.size < 2 or x.size != r.size or np.any(x <= 0) or np.any(r <= 0) or np.unique(x).size < 2:
+        raise ValueError("need at least two distinct positive samples with positive rates")
+    lx, ly = np.log(x), np.log(r)
+    fit = least_squares(lambda p: np.expm1(p[0] + p[1] * lx - ly), x0=[float(ly.mean()), 0.1])
+    a, b = (float(v) for v in fit.x)
+    if abs(b) < 1e-6:
+        raise ValueError(f"the event rate does not depend on the {parameter} over these samples")
+    value = float(np.exp((math.log(target_kev_s) - a) / b))
+    return PowerLawFit(parameter, float(target_kev_s), x.tolist(), r.tolist(), b, value)
 
 
 def expected_noise_rate(scene: Any, times_s: np.ndarray, *, leak_rate: float | None = None,
@@ -90,45 +104,52 @@ def expected_noise_rate(scene: Any, times_s: np.ndarray, *, leak_rate: float | N
     return float(np.mean(rates))
 
 
-def fit_background_scale(measured_ev_s: float, noise_expected_ev_s: float, scale_run: float, *,
-                         target_ev_s: float = SCENE1_MER_KEV_S * 1e3, leak_rate_hz: float, shot_rate_hz: float) -> BackgroundCalibration:
-    """Least-squares k of MER(k) = S + k·B for the target rate (see the module docstring).
+def scene1_rate(scatter_scale: float, path: str | Path, resolution_scale: float = 0.25,
+                scene_file: str | Path | None = None) -> float:
+    """Simulate the whole of scene 1 with the barrel BSDF × ``scatter_scale`` into ``path`` (reused
+    if it exists) and return its full-sensor MER [kev/s] (``mean_rate_full_kev_s``)."""
+    from sunsim.scene.loader import load_scene
+    from sunsim.simulate import simulate
+    from sunsim.validation import summarize
 
-    ``measured_ev_s`` and ``noise_expected_ev_s`` come from one run made with background scale
-    ``scale_run`` (dark rates ``leak_rate_hz``, ``shot_rate_hz`` = those of scale 1)."""
-    from scipy.optimize import least_squares
-
-    if not (measured_ev_s > 0 and noise_expected_ev_s >= 0 and scale_run > 0 and target_ev_s > 0):
-        raise ValueError("need a positive measured rate, run scale and target, and a non-negative noise rate")
-    b = noise_expected_ev_s / scale_run
-    s = measured_ev_s - noise_expected_ev_s
-    fit = least_squares(lambda k: (s + k[0] * b - target_ev_s) / target_ev_s, x0=[scale_run], bounds=([0.0], [np.inf]))
-    k = float(fit.x[0])
-    return BackgroundCalibration(target_ev_s, measured_ev_s, noise_expected_ev_s, b, s, scale_run, k,
-                                 leak_rate_hz * k, shot_rate_hz * k)
+    path = Path(path)
+    if not path.is_file():
+        scene = load_scene(scene_file or Path(__file__).resolve().parents[2] / "scenes" / "sun-e-01.toml")
+        simulate(scene, path, resolution_scale=resolution_scale, scatter_scale=float(scatter_scale), annotate_ghosts=False)
+    return float(summarize(path, benchmarks=False).value("mean_rate_full_kev_s"))
 
 
-def calibrate_scene1(run_path: str | Path, scene: Any, *, scale_run: float = 1.0, sample_interval_s: float = 1.0,
-                     out: str | Path | None = None) -> BackgroundCalibration:
-    """Fit the background scale on a full-resolution simulation of scene 1 (``run_path``).
+def main(argv: list[str] | None = None) -> int:
+    """``python -m sunsim.validation.calibration``: run scene 1 at the given barrel-scatter
+    scales (in parallel), fit the scale and write the result as JSON."""
+    import argparse
+    import json
+    from concurrent.futures import ProcessPoolExecutor
 
-    ``scale_run`` is the background scale that run was made with (1 = the a-priori dark rates
-    of the sensor file in ``scene``); ``sample_interval_s`` the spacing of the irradiance frames
-    the noise expectation is averaged over. Writes the result as JSON to ``out`` if given."""
-    from sunsim.io.events_h5 import read_metadata
-    from sunsim.io.formats import open_events
+    ap = argparse.ArgumentParser(description="Calibrate the barrel scatter on Sun-E scene 1 (see validation/calibration.md).")
+    ap.add_argument("--scales", default="0.25,0.0625", help="comma-separated factors on the lens file's barrel BSDF")
+    ap.add_argument("--scale", type=float, default=0.25, help="resolution scale of the runs (default 0.25)")
+    ap.add_argument("--dir", type=Path, default=Path("out/calibration"), help="where the runs go (reused if present)")
+    ap.add_argument("--out", type=Path, default=Path("validation/calibration.json"), help="result JSON")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    ks = [float(x) for x in args.scales.split(",")]
+    args.dir.mkdir(parents=True, exist_ok=True)
+    paths = [args.dir / f"sun-e-01-scatter-{k:g}.h5" for k in ks]
+    print(f"simulating scene 1 with the barrel BSDF x {ks} (resolution scale {args.scale}) into {args.dir} ...", flush=True)
+    try:
+        with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
+            rates = list(pool.map(scene1_rate, ks, paths, [args.scale] * len(ks)))
+    except KeyboardInterrupt:
+        print("interrupted; finished runs are kept and reused next time")
+        return 130
+    for k, r in zip(ks, rates):
+        print(f"  barrel BSDF x {k:g}: MER {r:.1f} kev/s (full-sensor equivalent)")
+    result = fit_power_law(ks, rates)
+    args.out.write_text(json.dumps({**result.to_json(), "resolution_scale": args.scale}, indent=1) + "\n")
+    print(f"fitted scale {result.value:.4g} (slope {result.slope:.3f}); wrote {args.out}")
+    return 0
 
-    meta = read_metadata(run_path)
-    if float(meta.get("resolution_scale", 1.0)) != 1.0:
-        raise ValueError(f"{run_path}: calibration needs a full-resolution run (resolution_scale 1)")
-    src = open_events(run_path)
-    n = sum(int(c.size) for c in src.chunks())
-    span = float(meta["end_s"]) - float(meta["start_s"])
-    times = np.arange(float(meta["start_s"]) + 0.5 * sample_interval_s, float(meta["end_s"]), sample_interval_s)
-    px = scene.sensor.pixel
-    leak0, shot0 = float(px.noise.leak_rate), float(px.noise.shot_rate)
-    noise = expected_noise_rate(scene, times, leak_rate=leak0 * scale_run, shot_rate=shot0 * scale_run)
-    result = fit_background_scale(n / span, noise, scale_run, leak_rate_hz=leak0, shot_rate_hz=shot0)
-    if out is not None:
-        Path(out).write_text(json.dumps(result.to_json(), indent=1))
-    return result
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -38,6 +38,26 @@ def _polarity(an: SequenceAnalyzer) -> dict[str, Measure]:
     return measures(an.polarity.blocks(cfg.bootstrap_blocks), f, _UNITS, cfg.bootstrap_resamples, cfg.seed)
 
 
+def _full_sensor_rate(an: SequenceAnalyzer) -> dict[str, Measure]:
+    """``mean_rate_full_kev_s`` (see :data:`~sunsim.validation.stats.STATISTICS`; Poisson σ).
+
+    Shortcut of the preview scaling: a preview pixel is one real pixel sampled on a coarser grid,
+    so area-like activity scales with the pixel count (1/s²) and the sun's rim with its length
+    (1/s); ghost rims, counted as area, are over-weighted by up to 1/s."""
+    pol = an.polarity.values()
+    n = float(pol[:, 0].sum() + pol[:, 1].sum()) if pol.size else 0.0
+    span = float(pol[:, 2].sum()) if pol.size else 0.0
+    if not span > 0:
+        return {}
+    zone = an.radial.zone.values()
+    n_sun = float(zone[:, 0].sum()) if zone.size else 0.0
+    s = an.resolution_scale
+    area, rim = (n - n_sun) / s**2, n_sun / s
+    value = (area + rim) / span / 1e3
+    sigma = math.sqrt((n - n_sun) / s**4 + n_sun / s**2) / span / 1e3
+    return {"mean_rate_full_kev_s": Measure(value, sigma, _UNITS["mean_rate_full_kev_s"], "poisson", int(n))}
+
+
 def _radial(an: SequenceAnalyzer) -> dict[str, Measure]:
     edges = an.radial.edges
 
@@ -161,6 +181,7 @@ def derive_measures(an: SequenceAnalyzer, st: Stats) -> dict[str, Measure]:
             peak / (px * span), math.sqrt(peak) / (px * span), _UNITS["peak_density_ev_px_s"], "poisson", int(peak)
         )
     out.update(_radial(an))
+    out.update(_full_sensor_rate(an))
     out.update(_ghosts(an))
     out.update(_flares(st, cfg))
     out.update(_intervals(an))

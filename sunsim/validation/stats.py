@@ -19,6 +19,11 @@ from sunsim.validation.blocks import Measure, TimeBins, finite
 STATISTICS: dict[str, tuple[str, str]] = {
     "duration_s": ("s", "time span of the events, t_last − t_first"),
     "mean_rate_kev_s": ("kev/s", "mean event rate: events / span (Sun-E Table 1 'MER')"),
+    "mean_rate_full_kev_s": (
+        "kev/s",
+        "MER of the whole 1280x720 sensor: = mean_rate_kev_s at full resolution; for a binned preview "
+        "(scale s) events within `sun_zone` of the Sun (its rim: a line) count 1/s, the rest (area: flare, ghosts, noise) 1/s²",
+    ),
     "on_fraction": ("1", "ON events / all events"),
     "off_fraction": ("1", "OFF events / all events"),
     "peak_density_ev_px_s": ("ev/px/s", "largest time-averaged density over cells of `cell` px"),

@@ -67,8 +67,11 @@ class SequenceAnalyzer:
         ghosts: Any = None,
         camera: Any = None,
         benchmarks: bool = True,
+        resolution_scale: float = 1.0,
     ):
         cfg = self.cfg = config
+        self.resolution_scale = float(resolution_scale)
+        """Binning of a preview (metadata ``resolution_scale``; 1 = the full sensor)."""
         self.width, self.height = width, height
         self.t_first = int(t_first_us)
         self.t_last = int(t_first_us)
@@ -233,17 +236,19 @@ def summarize(
     tel = resolve_table(telemetry, src, "telemetry")
     gh = resolve_table(ghosts, src, "ghosts")
     width, height = src.resolution
+    meta = src.metadata or {}
+    scale = float((meta.get("metadata", meta) or {}).get("resolution_scale", 1.0) or 1.0)
     name = label or (Path(str(src.path)).stem if src.path else "sequence")
     chunks = src.chunks(chunk_size)
     first = next((c for c in chunks if c.size), None)
     camera = camera_from_metadata(src.metadata or {}, (width, height), cfg.focal_length_mm, cfg.pixel_pitch_mm)[0]
     if first is None:
-        an = SequenceAnalyzer(width, height, 0, cfg, tel, gh, camera, benchmarks=False)
+        an = SequenceAnalyzer(width, height, 0, cfg, tel, gh, camera, benchmarks=False, resolution_scale=scale)
         an.finish()
         st = an.stats(name, str(src.path), src.format)
         st.notes.append("no events")
         return st
-    an = SequenceAnalyzer(width, height, int(first["t"][0]), cfg, tel, gh, camera, benchmarks)
+    an = SequenceAnalyzer(width, height, int(first["t"][0]), cfg, tel, gh, camera, benchmarks, resolution_scale=scale)
 
     def stream():
         yield first

@@ -144,7 +144,7 @@ def _scene_targets(sc: SceneTarget, st: Stats | None, th: Thresholds) -> list[Ta
     why = f"scene {i} not given"
     # mean event rate and duration against Table 1
     for key, stat, expected, rel in (
-        ("mer", "mean_rate_kev_s", sc.mean_event_rate_kev_s, th.mean_rate_rel),
+        ("mer", "mean_rate_full_kev_s", sc.mean_event_rate_kev_s, th.mean_rate_rel),
         ("duration", "duration_s", sc.duration_s, th.duration_rel),
     ):
         cond = f"{expected:g} ± {rel * 100:g}%"

@@ -70,3 +70,18 @@ def test_broadband_equivalent_scaling(scene4, preview_renderer):
     b = inband.render(sun, 1361.0).direct.sum()
     assert a / b == pytest.approx(1.0 / inband.bands.in_band_fraction, rel=1e-5)
     assert 0.5 < inband.bands.in_band_fraction < 0.8  # 400–1000 nm of the AM0 spectrum
+
+
+def test_flare_is_linear_in_the_barrel_scatter_scale(scene4, preview_renderer):
+    """Single scatter: a barrel BSDF × k gives flare × k and leaves the other paths alone."""
+    from sunsim.optics.render import Renderer
+    from sunsim.optics.trace import Quality
+
+    dim = Renderer(scene4, 0.25, quality=Quality(probe_size=16, refine=4, max_rays=1024), scatter_scale=0.25)
+    sun = camera_sun(20.0, 0.5)
+    a, b = preview_renderer.render(sun, 1361.0), dim.render(sun, 1361.0)
+    assert a.scatter.max() > 0
+    np.testing.assert_allclose(b.scatter, 0.25 * a.scatter, rtol=1e-5, atol=1e-9 * a.scatter.max())
+    np.testing.assert_array_equal(b.ghosts, a.ghosts)
+    with pytest.raises(ValueError):
+        Renderer(scene4, 0.25, quality=Quality(probe_size=16, refine=4, max_rays=1024), scatter_scale=-1.0)

@@ -1,4 +1,4 @@
-"""Scene-1 calibration: the linear background model is solved exactly, bounded at 0, and the
+"""Scene-1 calibration: the power-law fit recovers its parameters and refuses unusable samples; the
 expected noise rate counts every pixel at the leak rate when the Sun is off the field (shot
 noise off)."""
 
@@ -9,22 +9,23 @@ import pytest
 from sunsim_testpaths import scene_path
 
 from sunsim.scene.loader import load_scene
-from sunsim.validation.calibration import expected_noise_rate, fit_background_scale
+from sunsim.validation.calibration import expected_noise_rate, fit_power_law
 
 
-def test_fit_recovers_the_scale_of_a_linear_model():
-    s, b, k0 = 200e3, 50e3, 2.0
-    r = fit_background_scale(s + k0 * b, k0 * b, k0, target_ev_s=832.3e3, leak_rate_hz=0.05, shot_rate_hz=0.1)
-    assert r.signal_ev_s == pytest.approx(s) and r.noise_per_unit_ev_s == pytest.approx(b)
-    assert r.signal_ev_s + r.scale * r.noise_per_unit_ev_s == pytest.approx(832.3e3, rel=1e-6)
-    assert r.leak_rate_hz == pytest.approx(0.05 * r.scale) and r.shot_rate_hz == pytest.approx(0.1 * r.scale)
+def test_fit_recovers_a_power_law():
+    xs = [1.0, 0.25, 0.0625]
+    rates = [3000.0 * x**0.4 for x in xs]
+    r = fit_power_law(xs, rates, target_kev_s=832.3)
+    assert r.slope == pytest.approx(0.4, rel=1e-6)
+    assert 3000.0 * r.value**0.4 == pytest.approx(832.3, rel=1e-6)
+    assert r.predicted_kev_s(0.25) == pytest.approx(rates[1], rel=1e-6)
 
 
-def test_fit_is_bounded_at_zero_when_the_signal_alone_exceeds_the_target():
-    r = fit_background_scale(2e6, 1e5, 1.0, target_ev_s=832.3e3, leak_rate_hz=0.05, shot_rate_hz=0.1)
-    assert r.scale == pytest.approx(0.0, abs=1e-6)
+def test_fit_rejects_unusable_samples():
     with pytest.raises(ValueError):
-        fit_background_scale(0.0, 1e5, 1.0, leak_rate_hz=0.05, shot_rate_hz=0.1)
+        fit_power_law([1.0], [900.0])
+    with pytest.raises(ValueError):
+        fit_power_law([1.0, 0.5], [900.0, 900.0])  # the rate does not depend on it
 
 
 def test_expected_noise_counts_unsaturated_pixels_at_the_leak_rate():

@@ -6,18 +6,19 @@ import csv
 from pathlib import Path
 
 import pytest
+from sunsim_testpaths import SHARED
 
 from sunsim.errors import ConfigError
 from sunsim.validation import Stats, check_targets, load_targets, load_tolerances
 from sunsim.validation.config import DEFAULT_TOLERANCES
 from sunsim.validation.stats import STATISTICS
 
-TABLE1 = Path("/work/shared/reference/sun-e-table1.csv")
+TABLE1 = SHARED / "reference" / "sun-e-table1.csv"
 
 
 def _scene_stats(mer: float, duration: float, ghosts: bool, **over) -> Stats:
     values = {
-        "mean_rate_kev_s": (mer, 5.0),
+        "mean_rate_full_kev_s": (mer, 5.0),
         "duration_s": duration,
         "black_sun_contrast": 0.1,
         "black_sun_radius_px": 33.0,

@@ -63,6 +63,13 @@ class ScatterModel:
             return cls("lambertian", reflectance=spec.reflectance)
         return cls("harvey", b0=spec.b0, s=spec.s, l=spec.l)
 
+    def scaled(self, factor: float) -> ScatterModel:
+        """The same BSDF shape, ``factor`` × brighter (reflectance or b0): single-scatter flare
+        is linear in it."""
+        if not factor >= 0:
+            raise ValueError(f"scatter scale must be >= 0, got {factor}")
+        return ScatterModel(self.kind, self.reflectance * factor, self.b0 * factor, self.s, self.l)
+
     def bsdf(self, beta: NDArray[np.float64], beta0: NDArray[np.float64]) -> NDArray[np.float64]:
         """BSDF [1/sr] for tangent-plane projections ``beta`` (..., 2) of the scattered and
         ``beta0`` (..., 2) of the specular direction."""
