@@ -266,7 +266,9 @@ class EventSimulator:
             arr.static_tolerance = 0.0 if t1 >= self.t_end else self.static_tolerance
             dlog = math.log1p(arr.check(e1))
             step = t1 - t
-            if fixed or step <= pol.dt_min * 1.000001:
+            # at the shortest step accept (the sliver rule may have stretched it to < 2 dt_min,
+            # which must not be rejected again: that would propose the same step for ever)
+            if fixed or step <= pol.dt_min * 1.000001 or dt <= pol.dt_min * 1.000001:
                 return t1, e1, dlog
             too_big = dlog > pol.reject_slack * max_dlog
             too_long = dlog > (pol.slow_dlog if frames else 0.0) and step > longest * 1.000001

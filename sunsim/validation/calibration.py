@@ -1,23 +1,25 @@
-"""Calibration on Sun-E scene 1 only: one scalar, the barrel's scatter strength, fitted to the
-scene's mean event rate (Table 1: 832.3 kev/s); every other scene is then a prediction.
+"""Calibration on Sun-E scene 1 only: one scalar, the pixel's low-light floor (the
+photodiode's dark current plus the lab's ambient light at the sensor, as one current
+``dark_current``), fitted to the scene's mean event rate (Table 1: 832.3 kev/s); every other scene
+is then a prediction.
 
-Why this scalar (reasoning and numbers in ``validation/calibration.md``): with the a-priori
-barrel (Lambertian, 4 % — bare black anodise) most of a simulated scene's events come from the
-barrel flare while the Sun is 15–30° off axis: the flare switches on and off across the whole
-sensor as the Sun sweeps, and every pixel fires several times at each edge (scene 1: 3.2 Mev/s
-against the paper's 0.83). How much light the real lens's barrel, threads and retaining rings
-scatter is not published and can vary tenfold between lens mounts; the other unknowns either
-change the rate little (the low-light floor: −9 % per decade) or are pinned by physics and the
-data sheet (thresholds, saturation).
+Why this scalar (reasoning and numbers in ``validation/calibration.md``): with the a-priori floor
+(1 fA) the wide, dim stray light (ghost veils and barrel flare, 1e-3..2 W/m², 3 fA..6 pA) is seen
+at its full log contrast; as the Sun sweeps 30° towards the axis and away it brightens and fades
+by ln 20..50, and every pixel of the sensor fires several events: ~2 Mev/s over scene 1, 2.5× the
+paper's mean. How dark the rig is — the sensor's own dark current and the light of the room
+around the sun simulator that reaches the sensor — is not published, and it decides how much of
+that contrast reaches the change detector. The other candidate, the barrel's scatter, moves the
+rate little (+13 % per doubling, measured), and thresholds or saturation are pinned by the data
+sheet and the black sun.
 
-Fit. MER(k) is monotone in the scale k of the lens file's barrel BSDF (single-scatter flare is
-linear in it); runs of scene 1 at a few scales give samples (k_i, MER_i), a line
-ln MER = a + b ln k is fitted to them by least squares (scipy.optimize.least_squares, relative
-residuals) and solved for the target. The calibrated strength goes into the lens file; the
-calibrated scene-1 run checks the fit. :func:`expected_noise_rate` gives the leak/shot-noise
-share of a rate for the report.
+Fit. MER(x) is monotone in the floor x; runs of scene 1 at a few floors give samples
+(x_i, MER_i), a line ln MER = a + b ln x is fitted to them by least squares
+(scipy.optimize.least_squares, relative residuals) and solved for the target. The calibrated
+floor goes into the sensor file; the calibrated scene-1 run checks the fit.
+:func:`expected_noise_rate` gives the leak/shot-noise share of a rate for the report.
 
-Run: ``python -m sunsim.validation.calibration [--scales 0.25,0.0625] [--scale 0.25]``.
+Run: ``python -m sunsim.validation.calibration [--values 1e-12,1e-11] [--scale 0.25]``.
 """
 
 from __future__ import annotations
@@ -57,7 +59,7 @@ class PowerLawFit:
 
 
 def fit_power_law(xs: list[float], rates_kev_s: list[float], target_kev_s: float = SCENE1_MER_KEV_S,
-                  parameter: str = "barrel scatter scale") -> PowerLawFit:
+                  parameter: str = "dark_current") -> PowerLawFit:
     """Least-squares line ln MER = a + b ln x through the samples, solved for ``target_kev_s``."""
     from scipy.optimize import least_squares
 
@@ -104,50 +106,62 @@ def expected_noise_rate(scene: Any, times_s: np.ndarray, *, leak_rate: float | N
     return float(np.mean(rates))
 
 
-def scene1_rate(scatter_scale: float, path: str | Path, resolution_scale: float = 0.25,
+PARAMETERS = {
+    "dark_current": "the pixel's low-light floor [A] (dark current + ambient light, one current)",
+    "scatter_scale": "factor on the lens file's barrel BSDF",
+}
+"""The scalars :func:`scene1_rate` can vary (``dark_current`` is the calibrated one)."""
+
+
+def scene1_rate(value: float, path: str | Path, resolution_scale: float = 0.25, parameter: str = "dark_current",
                 scene_file: str | Path | None = None) -> float:
-    """Simulate the whole of scene 1 with the barrel BSDF × ``scatter_scale`` into ``path`` (reused
-    if it exists) and return its full-sensor MER [kev/s] (``mean_rate_full_kev_s``)."""
+    """Simulate the whole of scene 1 with ``parameter`` = ``value`` (see :data:`PARAMETERS`) into
+    ``path`` (reused if it exists) and return its full-sensor MER [kev/s] (``mean_rate_full_kev_s``)."""
     from sunsim.scene.loader import load_scene
     from sunsim.simulate import simulate
     from sunsim.validation import summarize
 
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {sorted(PARAMETERS)}, got {parameter!r}")
     path = Path(path)
     if not path.is_file():
         scene = load_scene(scene_file or Path(__file__).resolve().parents[2] / "scenes" / "sun-e-01.toml")
-        simulate(scene, path, resolution_scale=resolution_scale, scatter_scale=float(scatter_scale), annotate_ghosts=False)
+        kw = ({"pixel_overrides": {"dark_current": float(value)}} if parameter == "dark_current"
+              else {"scatter_scale": float(value)})
+        simulate(scene, path, resolution_scale=resolution_scale, annotate_ghosts=False, **kw)
     return float(summarize(path, benchmarks=False).value("mean_rate_full_kev_s"))
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m sunsim.validation.calibration``: run scene 1 at the given barrel-scatter
-    scales (in parallel), fit the scale and write the result as JSON."""
+    """``python -m sunsim.validation.calibration``: run scene 1 at the given values of the
+    parameter (in parallel), fit it and write the result as JSON."""
     import argparse
     import json
     from concurrent.futures import ProcessPoolExecutor
 
-    ap = argparse.ArgumentParser(description="Calibrate the barrel scatter on Sun-E scene 1 (see validation/calibration.md).")
-    ap.add_argument("--scales", default="0.25,0.0625", help="comma-separated factors on the lens file's barrel BSDF")
+    ap = argparse.ArgumentParser(description="Calibrate one scalar on Sun-E scene 1 (see validation/calibration.md).")
+    ap.add_argument("--parameter", choices=sorted(PARAMETERS), default="dark_current")
+    ap.add_argument("--values", default="1e-12,1e-11", help="comma-separated values to simulate (default 1e-12,1e-11 A)")
     ap.add_argument("--scale", type=float, default=0.25, help="resolution scale of the runs (default 0.25)")
     ap.add_argument("--dir", type=Path, default=Path("out/calibration"), help="where the runs go (reused if present)")
     ap.add_argument("--out", type=Path, default=Path("validation/calibration.json"), help="result JSON")
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args(argv)
-    ks = [float(x) for x in args.scales.split(",")]
+    xs = [float(x) for x in args.values.split(",")]
     args.dir.mkdir(parents=True, exist_ok=True)
-    paths = [args.dir / f"sun-e-01-scatter-{k:g}.h5" for k in ks]
-    print(f"simulating scene 1 with the barrel BSDF x {ks} (resolution scale {args.scale}) into {args.dir} ...", flush=True)
+    paths = [args.dir / f"sun-e-01-{args.parameter}-{x:g}.h5" for x in xs]
+    print(f"simulating scene 1 with {args.parameter} = {xs} (resolution scale {args.scale}) into {args.dir} ...", flush=True)
     try:
         with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
-            rates = list(pool.map(scene1_rate, ks, paths, [args.scale] * len(ks)))
+            rates = list(pool.map(scene1_rate, xs, paths, [args.scale] * len(xs), [args.parameter] * len(xs)))
     except KeyboardInterrupt:
         print("interrupted; finished runs are kept and reused next time")
         return 130
-    for k, r in zip(ks, rates):
-        print(f"  barrel BSDF x {k:g}: MER {r:.1f} kev/s (full-sensor equivalent)")
-    result = fit_power_law(ks, rates)
+    for x, r in zip(xs, rates):
+        print(f"  {args.parameter} = {x:g}: MER {r:.1f} kev/s (full-sensor equivalent)")
+    result = fit_power_law(xs, rates, parameter=args.parameter)
     args.out.write_text(json.dumps({**result.to_json(), "resolution_scale": args.scale}, indent=1) + "\n")
-    print(f"fitted scale {result.value:.4g} (slope {result.slope:.3f}); wrote {args.out}")
+    print(f"fitted {args.parameter} = {result.value:.4g} (slope {result.slope:.3f}); wrote {args.out}")
     return 0
 
 

@@ -26,10 +26,14 @@ def test_imx636_file_has_the_pixel_model_and_its_bias_sets():
     assert (r.threshold_on, r.fo_cutoff, r.hpf_cutoff) == (d.threshold_on, d.fo_cutoff, d.hpf_cutoff)
     assert d.max_event_rate == pytest.approx(1.066e9)
     assert 0.1 < d.gain / ((4.86e-6) ** 2 * 0.77) < 0.3  # broadband R_eff [A/W] under AM0
-    # the file's values are the schema defaults (a sensor file without [pixel] gets the IMX636)
+    # the file's values are the schema defaults (a sensor file without [pixel] gets the a-priori
+    # IMX636), except the low-light floor calibrated on Sun-E scene 1 (validation/calibration.md)
+    calibrated = {("photo", "dark_current")}
     for sec, values in s.pixel.model_dump().items():
         for key, value in values.items():
-            assert value == pytest.approx(PixelConfig().model_dump()[sec][key]), (sec, key)
+            if (sec, key) not in calibrated:
+                assert value == pytest.approx(PixelConfig().model_dump()[sec][key]), (sec, key)
+    assert 1e-13 < s.pixel.photo.dark_current < 1e-10  # pA-scale: dark current + the lab's ambient light
 
 
 def test_sensor_file_without_pixel_section_still_loads():

@@ -94,3 +94,24 @@ def test_frame_policy_rejects_bad_limits():
         FrameSteps(frame_interval=1.0)
     with pytest.raises(ValueError):
         PixelArray(PixelParams.nominal(4, 4), sub_dt=0.0)
+
+
+@pytest.mark.parametrize("policy", [FrameSteps(), StepPolicy()], ids=["frames", "adaptive"])
+def test_a_log_steep_kink_just_before_a_chunk_boundary_terminates(policy):
+    """Irradiance falling linearly to 0 at a chunk boundary (ln I ever steeper: a sharp image edge
+    leaving a pixel under bilinear resampling): steps shrink to dt_min and the run still ends."""
+    p = PixelParams.nominal(4, 2, leak_rate=0.0, shot_rate=0.0, hot_pixel_fraction=0.0)
+    t_kink = 0.05  # the chunk boundary: steps approaching it leave slivers shorter than dt_min
+
+    calls = 0
+
+    def irr(t):
+        nonlocal calls
+        calls += 1
+        if calls > 20000:
+            raise RuntimeError("the step policy is stuck")
+        return np.full((2, 4), 1.3e5 * max(0.0, t_kink - t) / 1e-3 + 1e-3, np.float32)
+
+    sim = EventSimulator(irr, p, 0.06, policy=policy, hot_pixel_filter=False, readout=False)
+    ev = sim.events()
+    assert ev.size > 0 and np.all(ev["p"] == 0)  # falling light: OFF events
