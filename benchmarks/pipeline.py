@@ -63,7 +63,8 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
                  progress=progress, annotate_ghosts=False, **kw)
     wall = time.perf_counter() - t0
     bar.remove_task(task)
-    ev = read_events(path)
+    peak = _peak_rss_mib()  # before any events are read back for --compare
+    ev = read_events(path) if args.compare else None
     steps = max(s.steps, 1)
     return {
         "label": label, "settings": settings, "wall_s": wall, "sim_s": s.t_end - s.t_start,
@@ -74,7 +75,7 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
         "ms_per_render": 1e3 * s.stage_s["optics"] / max(s.renders, 1),
         "pixels_visited": s.pixels_updated / (steps * s.n_pixels),
         "segments_flagged": s.segments_flagged / (steps * s.n_segments),
-        "peak_rss_mib": _peak_rss_mib(), "_events": ev,
+        "peak_rss_mib": peak, "_events": ev,
     }
 
 

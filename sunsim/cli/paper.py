@@ -57,6 +57,12 @@ def run_paper(
         "targets": [r.__dict__ for r in results],
         "scenes": {i: s.to_json() if hasattr(s, "to_json") else str(s) for i, s in stats.items()},
     }
+    from sunsim.validation.figures import plot_paper_rates
+    from sunsim.validation.targets import load_targets
+
+    table1 = {sc.id: sc.mean_event_rate_kev_s for sc in load_targets().scene}
+    fig = plot_paper_rates(stats, table1, out_dir / "paper-rates.png")
+    err_console.print(f"wrote {fig}")
     target = json_out or out_dir / "paper-targets.json"
     with atomic_path(target) as tmp:
         tmp.write_text(json.dumps(payload, indent=1, default=str))

@@ -295,3 +295,36 @@ def comparison_figures(comp: Comparison, out_dir: str | Path) -> dict[str, Path]
         if s.benchmark is not None and s.benchmark.truth is not None:
             figs[f"benchmark_{i}"] = s.benchmark.figure(out / f"benchmark_{i}.png", title=s.label)
     return figs
+
+
+def plot_paper_rates(stats: dict[int, Stats], table_kev_s: dict[int, float], path: str | Path,
+                     bin_s: float = 0.5) -> Path:
+    """The nine Sun-E scenes against Table 1: simulated full-sensor MER (``mean_rate_full_kev_s``,
+    ±σ) next to the paper's per scene, and each scene's event-rate curve [kev/s, the file's own
+    pixels] over the scene's time."""
+    plt = _plt()
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(14, 4.6), gridspec_kw={"width_ratios": [1, 1.6]})
+    ids = sorted(stats)
+    x = np.arange(len(ids))
+    sim = [stats[i].value("mean_rate_full_kev_s") or 0.0 for i in ids]
+    err = [stats[i].get("mean_rate_full_kev_s").sigma if stats[i].get("mean_rate_full_kev_s") else 0.0 for i in ids]
+    ax.bar(x - 0.2, [table_kev_s.get(i, np.nan) for i in ids], 0.4, color="0.6", label="Sun-E Table 1")
+    ax.bar(x + 0.2, sim, 0.4, yerr=err, color="tab:orange", label="sunsim (full-sensor equivalent)")
+    ax.set_xticks(x, [str(i) for i in ids])
+    ax.set_xlabel("scene")
+    ax.set_ylabel("mean event rate [kev/s]")
+    ax.set_title("MER: calibrated on scene 1 only, the rest predicted", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
+    for k, i in enumerate(ids):
+        t, on, off = stats[i].rate_curve(bin_s)
+        if t.size:
+            ax2.plot(t - t[0], (on + off) / 1e3, lw=0.9, color=plt.cm.tab10(k % 10), label=f"scene {i}")
+    ax2.set_yscale("log")
+    ax2.set_xlabel("time in the scene [s]")
+    ax2.set_ylabel(f"event rate [kev/s] in {bin_s:g} s bins (file's pixels)")
+    ax2.set_title("event rate over each scene", fontsize=10)
+    ax2.legend(fontsize=7, ncol=3)
+    ax2.grid(alpha=0.3)
+    fig.tight_layout()
+    return _save(fig, Path(path))

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from events_helpers import per_pixel
+from events_helpers import matched_timing_errors
 
 from sunsim.events import EventSimulator, FixedSteps, MovingSpot, PixelParams, StepPolicy
 
@@ -21,24 +21,14 @@ def test_adaptive_steps_match_fine_fixed_steps_within_the_timing_bound(backend):
     assert ev_f.size > 5000
     assert adaptive.stats.evaluations < fine.stats.evaluations / 5
     # same number of events per pixel and polarity (up to rare threshold ties)
-    a, f = per_pixel(ev_a, p.width), per_pixel(ev_f, p.width)
-    keys = set(a) | set(f)
-    same = [k for k in keys if k in a and k in f and a[k].size == f[k].size]
-    assert len(same) >= 0.98 * len(keys)
+    share, fast, errs = matched_timing_errors(ev_a, ev_f, p.width)
+    assert share >= 0.98
     assert abs(ev_a.size - ev_f.size) <= 0.005 * ev_f.size
     # matched events: error < step + (level error)/(signal slope). For events of fast-changing
     # pixels (same-pixel interval <= 2 ms, i.e. |ds/dt| >= C/2 ms: the sun's rim) that is below the
     # timing tolerance (+ the fine run's own 5 µs step + 1 µs rounding); slow relaxation tails can
     # be later by a fraction of their (long) interval.
     bound_us = policy.timing_tolerance * 1e6 + 5 + 1
-    fast, errs = [], []
-    for k in same:
-        gaps = np.diff(f[k].astype(float))
-        local = np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf])
-        err = np.abs(a[k] - f[k])
-        fast.append(err[local <= 2000])
-        errs.append(err)
-    fast, errs = np.concatenate(fast), np.concatenate(errs)
     assert fast.size > 0.9 * errs.size
     assert fast.max() <= bound_us, fast.max()
     assert np.median(errs) <= 5 and np.percentile(errs, 99) <= bound_us

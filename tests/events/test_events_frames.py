@@ -6,23 +6,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from events_helpers import per_pixel
+from events_helpers import matched_timing_errors
 
 from sunsim.events import EventSimulator, FixedSteps, FrameSteps, MovingSpot, PixelArray, PixelParams, StepPolicy
 
 
-def _matched_errors(ev_a, ev_f, width):
-    a, f = per_pixel(ev_a, width), per_pixel(ev_f, width)
-    keys = set(a) | set(f)
-    same = [k for k in keys if k in a and k in f and a[k].size == f[k].size]
-    fast, errs = [], []
-    for k in same:
-        gaps = np.diff(f[k].astype(float))
-        local = np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf])
-        err = np.abs(a[k] - f[k])
-        fast.append(err[local <= 2000])
-        errs.append(err)
-    return len(same) / max(len(keys), 1), np.concatenate(fast), np.concatenate(errs)
+def _both_backends(p, spot, times, sub_dlog, sub_dt, t_stop=np.inf):
+    """Events of the numpy and numba backends stepping through ``times`` with the given substeps."""
+    out = {}
+    for backend in ("numpy", "numba"):
+        arr = PixelArray(p, seed=5, backend=backend, sub_dlog=sub_dlog, sub_dt=sub_dt)
+        arr.reset(spot(0.0), 0.0)
+        out[backend] = np.concatenate([arr.step(spot(min(t, t_stop)), float(t))[0] for t in times[1:]])
+    return out["numpy"], out["numba"]
 
 
 def test_frames_with_substeps_match_fine_fixed_steps_within_the_timing_bound(backend):
@@ -41,7 +37,7 @@ def test_frames_with_substeps_match_fine_fixed_steps_within_the_timing_bound(bac
     # far fewer frames than the global adaptive policy needs steps
     assert frames.stats.evaluations < adaptive.stats.evaluations / 2.5, (frames.stats.evaluations, adaptive.stats.evaluations)
     assert abs(ev_s.size - ev_f.size) <= 0.01 * ev_f.size
-    share, fast, errs = _matched_errors(ev_s, ev_f, p.width)
+    share, fast, errs = matched_timing_errors(ev_s, ev_f, p.width)
     assert share >= 0.94
     # Rim pixels (same-pixel interval <= 2 ms): typically within the substep length (the timing
     # tolerance) + the fine run's 5 µs + 1 µs; the linear ramp in ln I between frames adds
@@ -58,13 +54,7 @@ def test_one_substep_is_the_reference_arithmetic():
     pytest.importorskip("numba")
     p = PixelParams.nominal(48, 16, leak_rate=2.0, shot_rate=2.0, hot_pixel_fraction=0.0)
     spot = MovingSpot((16, 48), 8.0, 8.0, 300.0, 0.0, 5.0, 1.5, 5e5, 1e-2)
-    times = np.arange(0.0, 0.02, 20e-6)
-    out = {}
-    for backend in ("numpy", "numba"):
-        arr = PixelArray(p, seed=5, backend=backend, sub_dlog=10.0, sub_dt=1e-3)
-        arr.reset(spot(0.0), 0.0)
-        out[backend] = np.concatenate([arr.step(spot(t), float(t))[0] for t in times[1:]])
-    a, b = out["numpy"], out["numba"]
+    a, b = _both_backends(p, spot, np.arange(0.0, 0.02, 20e-6), 10.0, 1e-3)
     assert a.size > 500 and a.size == b.size
     assert np.array_equal(a["x"], b["x"]) and np.abs(a["t"].astype(np.int64) - b["t"]).max() <= 1
 
@@ -74,16 +64,10 @@ def test_substeps_of_both_backends_agree():
     pytest.importorskip("numba")
     p = PixelParams.nominal(48, 16, leak_rate=0.0, shot_rate=0.0, hot_pixel_fraction=0.0)
     spot = MovingSpot((16, 48), 8.0, 8.0, 300.0, 0.0, 5.0, 1.5, 5e5, 1e-2)
-    times = np.arange(0.0, 0.06, 1e-3)
-    out = {}
-    for backend in ("numpy", "numba"):
-        arr = PixelArray(p, seed=5, backend=backend, sub_dlog=0.1, sub_dt=200e-6)
-        arr.reset(spot(0.0), 0.0)
-        out[backend] = np.concatenate([arr.step(spot(min(t, 0.04)), float(t))[0] for t in times[1:]])
-    a, b = out["numpy"], out["numba"]
+    a, b = _both_backends(p, spot, np.arange(0.0, 0.06, 1e-3), 0.1, 200e-6, t_stop=0.04)
     assert a.size > 1000
     assert abs(a.size - b.size) <= 0.01 * a.size
-    share, fast, _ = _matched_errors(b, a, p.width)
+    share, fast, _ = matched_timing_errors(b, a, p.width)
     assert share >= 0.95 and np.percentile(fast, 95) <= 200
 
 
