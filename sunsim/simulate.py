@@ -117,8 +117,12 @@ def ghost_table(renderer: Any, times: np.ndarray) -> dict[str, np.ndarray]:
     """
     cols = ("t", "ghost_id", "surface_a", "surface_b", "x", "y", "radius", "relative_intensity")
     rows: dict[str, list] = {k: [] for k in cols}
+    from sunsim.optics.trace.annotate import annotate
+
     for t in times:
-        for a in renderer.irradiance_at(float(t)).ghost_annotations:
+        # the annotations need only the placed ghost images, not the composed frame
+        ghosts = [p for p in renderer.placed_at(float(t)) if p[0].kind == "ghost"]
+        for a in annotate(ghosts, renderer.grid, float(renderer.rig.irradiance(float(t)))):
             i, j = int(a["i"]), int(a["j"])
             for key, value in zip(cols, (float(t), 100 * i + j, i, j, a["x_px"], a["y_px"], a["radius_px"], a["peak_relative"])):
                 rows[key].append(value)
@@ -217,18 +221,31 @@ def simulate(
     with writer:
         writer.set_config(**scene_config_texts(scene))
         writer.set_telemetry(tel)
+        # ghost annotations at the telemetry times, taken as the run passes them (the renderer's
+        # keyframes for those times are then still cached)
+        inside = tel_times[(tel_times >= start) & (tel_times <= t_end)] if annotate_ghosts else tel_times[:0]
+        parts: list[dict[str, np.ndarray]] = []
+        done, annotate_s = 0, 0.0
         for i, chunk in enumerate(sim.run()):
             t0 = time.perf_counter()
             writer.write(chunk)
             write_s += time.perf_counter() - t0
+            t_now = min(t_end, start + (i + 1) * sim.chunk)
+            k = int(np.searchsorted(inside, t_now + 1e-9, side="right"))
+            if k > done:
+                t0 = time.perf_counter()
+                parts.append(ghost_table(renderer, inside[done:k]))
+                done = k
+                annotate_s += time.perf_counter() - t0
             if progress is not None:
-                progress(min(t_end, start + (i + 1) * sim.chunk) - start, writer.n_events)
-        annotate_s = 0.0
+                progress(t_now - start, writer.n_events)
         if annotate_ghosts:
             t0 = time.perf_counter()
-            inside = tel_times[(tel_times >= start) & (tel_times <= t_end)]
-            writer.set_ghosts(ghost_table(renderer, inside))
-            annotate_s = time.perf_counter() - t0
+            if done < inside.size:
+                parts.append(ghost_table(renderer, inside[done:]))
+            writer.set_ghosts({key: np.concatenate([p[key] for p in parts]) for key in parts[0]} if parts
+                              else ghost_table(renderer, inside))
+            annotate_s += time.perf_counter() - t0
     wall = time.perf_counter() - wall0
     pixel_s = wall - irradiance.seconds - write_s - setup_s - annotate_s
     return SimulationSummary(
