@@ -33,8 +33,9 @@ contrast threshold (0.01 × 0.22 ln = 2.2e-3 relative input change with the defa
 :class:`sunsim.events.model.PixelArray`). A pixel whose input changed by less keeps its held
 input until the change accumulates past it (the comparison is always against the held value, so
 slow drifts still fire, late by at most 2·tolerance / |ds/dt|, ≈ 2 % of the pixel's event
-interval; see :mod:`sunsim.events.simulator`). Entering or leaving saturation is never deferred. It keeps the lamp ripple and the
-slow ghost drift (far below threshold) from forcing an update of every pixel at every step."""
+interval; see :mod:`sunsim.events.simulator`). Entering or leaving saturation is never deferred. It keeps the
+slow ghost drift (far below threshold) from forcing an update of every pixel at every step;
+:func:`default_static_tolerance` raises it above the lamp ripple (:data:`RIPPLE_MARGIN`)."""
 
 RIPPLE_MARGIN = 1.25
 """The default static tolerance is at least this × the lamp's peak-to-peak short-term ripple
@@ -115,10 +116,10 @@ def ghost_table(renderer: Any, times: np.ndarray) -> dict[str, np.ndarray]:
     ``ghost_id`` = 100·i + j for the ghost reflected at surfaces i (back) and j (forward again);
     ``relative_intensity`` = the ghost's peak irradiance / the beam irradiance at the camera.
     """
-    cols = ("t", "ghost_id", "surface_a", "surface_b", "x", "y", "radius", "relative_intensity")
-    rows: dict[str, list] = {k: [] for k in cols}
     from sunsim.optics.trace.annotate import annotate
 
+    cols = ("t", "ghost_id", "surface_a", "surface_b", "x", "y", "radius", "relative_intensity")
+    rows: dict[str, list] = {k: [] for k in cols}
     for t in times:
         # the annotations need only the placed ghost images, not the composed frame
         ghosts = [p for p in renderer.placed_at(float(t)) if p[0].kind == "ghost"]
@@ -241,10 +242,8 @@ def simulate(
                 progress(t_now - start, writer.n_events)
         if annotate_ghosts:
             t0 = time.perf_counter()
-            if done < inside.size:
-                parts.append(ghost_table(renderer, inside[done:]))
-            writer.set_ghosts({key: np.concatenate([p[key] for p in parts]) for key in parts[0]} if parts
-                              else ghost_table(renderer, inside))
+            parts.append(ghost_table(renderer, inside[done:]))  # the rest (usually none)
+            writer.set_ghosts({key: np.concatenate([p[key] for p in parts]) for key in parts[0]})
             annotate_s += time.perf_counter() - t0
     wall = time.perf_counter() - wall0
     pixel_s = wall - irradiance.seconds - write_s - setup_s - annotate_s

@@ -144,19 +144,15 @@ class PixelArray:
         ch = st.e_held
         raw = st.record[:, RAW_SLOT]
         moved = c1 != ch
-        # the ln-I ramp of the substeps runs on the unclipped irradiance (see fast.process_step)
-        u0 = np.log(current_of(np.where(moved & (raw > ch), raw, ch).astype(np.float32), p))
-        u1 = np.where(moved, np.log(current_of(np.where(sat1, e1, c1), p)), u0)
         n = 1
-        if np.isfinite(self.sub_dlog):
-            n = max(n, math.ceil(float(np.max(np.abs(u1 - u0), initial=0.0)) / self.sub_dlog))
-        if t1 - t0 > self.sub_dt and (np.any(moved) or float(st.t_safe.min(initial=np.inf)) <= t1):
-            n = max(n, math.ceil((t1 - t0) / self.sub_dt))
-        update_raw = moved | sat1
-        if n == 1:
-            out = reference_step(st, e1_w_m2, t1, p, self.consts)
-            raw[update_raw] = e1[update_raw]
-            return out
+        if math.isfinite(self.sub_dlog) or math.isfinite(self.sub_dt):
+            # the ln-I ramp of the substeps runs on the unclipped irradiance (see fast.process_step)
+            u0 = np.log(current_of(np.where(moved & (raw > ch), raw, ch).astype(np.float32), p))
+            u1 = np.where(moved, np.log(current_of(np.where(sat1, e1, c1), p)), u0)
+            if math.isfinite(self.sub_dlog):
+                n = max(n, math.ceil(float(np.max(np.abs(u1 - u0), initial=0.0)) / self.sub_dlog))
+            if t1 - t0 > self.sub_dt and (np.any(moved) or float(st.t_safe.min(initial=np.inf)) <= t1):
+                n = max(n, math.ceil((t1 - t0) / self.sub_dt))
         parts, totals = [], np.zeros(5)
         for k in range(1, n + 1):
             if k == n:
@@ -170,8 +166,9 @@ class PixelArray:
             parts.append(ev)
             totals += (s.n_signal, s.n_noise, 0.0, 0.0, s.pixels_updated)
             totals[2] = max(totals[2], s.ds_fire)
+        update_raw = moved | sat1
         raw[update_raw] = e1[update_raw]
-        events = np.concatenate(parts)
+        events = parts[0] if n == 1 else np.concatenate(parts)
         return events, StepStats(int(totals[0]), int(totals[1]), float(totals[2]), float(st.t_safe.min(initial=np.inf)),
                                  int(totals[4]) // n)
 

@@ -17,7 +17,6 @@ Fit. MER(x) is monotone in the floor x; runs of scene 1 at a few floors give sam
 (x_i, MER_i), a line ln MER = a + b ln x is fitted to them by least squares
 (scipy.optimize.least_squares, relative residuals) and solved for the target. The calibrated
 floor goes into the sensor file; the calibrated scene-1 run checks the fit.
-:func:`expected_noise_rate` gives the leak/shot-noise share of a rate for the report.
 
 Run: ``python -m sunsim.validation.calibration [--values 1e-12,1e-11] [--scale 0.25]``.
 """
@@ -74,36 +73,6 @@ def fit_power_law(xs: list[float], rates_kev_s: list[float], target_kev_s: float
         raise ValueError(f"the event rate does not depend on the {parameter} over these samples")
     value = float(np.exp((math.log(target_kev_s) - a) / b))
     return PowerLawFit(parameter, float(target_kev_s), x.tolist(), r.tolist(), b, value)
-
-
-def expected_noise_rate(scene: Any, times_s: np.ndarray, *, leak_rate: float | None = None,
-                        shot_rate: float | None = None) -> float:
-    """Expected leak + shot-noise event rate [events/s] of the whole (full-resolution) sensor,
-    averaged over rendered frames at ``times_s`` [s]; saturated pixels count 0 (hot pixels are
-    left out: the online filter removes them). ``leak_rate``/``shot_rate`` [Hz] override the
-    sensor file's dark rates."""
-    from dataclasses import replace
-
-    from sunsim.events.biases import pixel_params_from
-    from sunsim.events.noise import leak_rate as leak_of
-    from sunsim.events.noise import shot_rate as shot_of
-    from sunsim.events.pixel import clipped_irradiance, current_of
-    from sunsim.optics.render import Renderer
-
-    renderer = Renderer(scene, 1.0)
-    g = renderer.grid
-    params = pixel_params_from(scene.sensor.pixel, scene.bias, g.width, g.height, scene.sensor.sensor.pixel_pitch * 1e-3,
-                               base_dir=Path(scene.config.camera.sensor).parent)
-    over = {k: v for k, v in (("leak_rate", leak_rate), ("shot_rate", shot_rate)) if v is not None}
-    if over:
-        params = replace(params, **over)
-    rates = []
-    for t in np.asarray(times_s, dtype=np.float64):
-        c, sat = clipped_irradiance(renderer.total_at(float(t)), params)
-        cur = current_of(c, params)
-        r = leak_of(cur, params) + shot_of(cur, params)
-        rates.append(float(np.sum(np.where(sat, 0.0, r))))
-    return float(np.mean(rates))
 
 
 PARAMETERS = {

@@ -229,15 +229,14 @@ def summarize(
     ``config.focal_length_mm`` and ``config.pixel_pitch_mm``). ``chunk_size`` [events].
     Raises SunsimError for unreadable input and ValueError for unsorted events.
     """
-    from sunsim.io.formats.scene_meta import camera_from_metadata
+    from sunsim.io.formats.scene_meta import camera_from_metadata, sunsim_fields
 
     cfg = config or AnalysisConfig()
     src = as_source(source, resolution)
     tel = resolve_table(telemetry, src, "telemetry")
     gh = resolve_table(ghosts, src, "ghosts")
     width, height = src.resolution
-    meta = src.metadata or {}
-    scale = float((meta.get("metadata", meta) or {}).get("resolution_scale", 1.0) or 1.0)
+    scale = float(sunsim_fields(src.metadata).get("resolution_scale", 1.0) or 1.0)
     name = label or (Path(str(src.path)).stem if src.path else "sequence")
     chunks = src.chunks(chunk_size)
     first = next((c for c in chunks if c.size), None)

@@ -51,6 +51,13 @@ def scene_config_texts(scene: Scene) -> dict[str, str]:
     return texts
 
 
+def sunsim_fields(meta: dict[str, Any] | None) -> dict[str, Any]:
+    """The sunsim metadata tree of an event file's metadata: its ``metadata`` entry (the
+    ``read_metadata`` / ``EventSource.metadata`` dict), or ``meta`` itself if it is that tree."""
+    meta = meta or {}
+    return meta.get("metadata", meta) or {}
+
+
 def camera_from_metadata(
     meta: dict[str, Any], resolution: tuple[int, int], focal_length_mm: float = 40.0, pixel_pitch_mm: float = 4.86e-3
 ):
@@ -61,7 +68,7 @@ def camera_from_metadata(
 
     from sunsim.scene.camera import CameraModel
 
-    inner = meta.get("metadata", meta) or {}
+    inner = sunsim_fields(meta)
     width, height = (int(v) for v in resolution)
     K, pitch = inner.get("K"), inner.get("pixel_pitch_mm")
     if K is not None and pitch:
