@@ -17,9 +17,15 @@ import argparse
 import time
 
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import (
+    BarColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
-from sunsim.benchmarks import BenchmarkConfig, BenchmarkRunner
+from sunsim.benchmarks import BenchmarkConfig, BenchmarkRunner, result_table
 from sunsim.benchmarks.synthetic import moving_ring_stream, moving_ring_truth
 from sunsim.scene.camera import CameraModel
 
@@ -68,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             interrupted = True
     result = runner.result(moving_ring_truth(args.duration, camera), interrupted=interrupted)
-    console.print(result.table(title="Synthetic moving ring" + (" (interrupted)" if interrupted else "")))
+    console.print(result_table(result, title="Synthetic moving ring" + (" (interrupted)" if interrupted else "")))
     span = result.stream_duration_s
     rate = result.n_events / max(span, 1e-9) / 1e3
     console.print(f"stream: {result.n_events:,} events over {span:.2f} s ({rate:.0f} kev/s)")

@@ -11,7 +11,7 @@ Importing sunsim does not import Mitsuba/Dr.Jit; :mod:`sunsim.backend` does that
 needs it (after checking libLLVM).
 """
 
-from sunsim.errors import ConfigError, SunsimError
+from sunsim.core.errors import ConfigError, SunsimError
 from sunsim.scene import load_scene, telemetry
 
 try:

@@ -18,7 +18,7 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-from sunsim.errors import LLVMNotFoundError
+from sunsim.core.errors import LLVMNotFoundError
 
 MIN_VERSION = 19
 """Oldest LLVM major version known to work with Dr.Jit here."""

@@ -15,7 +15,7 @@ import functools
 import os
 from types import ModuleType
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 
 _BACKENDS = ("cuda", "llvm", "scalar")
 _COLORS = ("rgb", "spectral", "mono")

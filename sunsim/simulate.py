@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.scene.loader import Scene
 
 STATIC_TOLERANCE = 0.01
@@ -169,7 +169,7 @@ def simulate(
     irradiance, each pixel behaving like one real IMX636 pixel at that irradiance), for tests
     and quick looks; 1 is the real 1280×720 IMX636.
 
-    Variants of the physics (used by :mod:`sunsim.validation.v2e_style` and the calibration):
+    Variants of the physics (used by :mod:`sunsim.experiments.v2e_style` and the calibration):
     ``scatter`` builds the renderer with or without barrel flare, ``scatter_scale`` scales the
     lens file's barrel BSDF; ``irradiance_of(renderer)`` returns the irradiance(t)
     [W/m²] callable to use instead of ``renderer.total_at``; ``pixel_overrides`` replaces fields

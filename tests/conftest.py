@@ -9,6 +9,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from sequences import make_sequence  # noqa: E402
 from sunsim_testpaths import scene_path  # noqa: E402
 
 
@@ -18,3 +19,15 @@ def scene1():
     import sunsim
 
     return sunsim.load_scene(scene_path(1))
+
+
+@pytest.fixture(scope="session")
+def sequence():
+    """The default synthetic sequence (2 s, 640×480, black sun, ghost)."""
+    return make_sequence(ghost=True)
+
+
+@pytest.fixture(scope="session")
+def make():
+    """The generator :func:`make_sequence`, for tests that need variants."""
+    return make_sequence

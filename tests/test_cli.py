@@ -4,11 +4,10 @@ import subprocess
 import sys
 
 import pytest
+from sunsim_testpaths import scene_path
 from typer.testing import CliRunner
 
 from sunsim.cli import app
-
-from sunsim_testpaths import scene_path
 
 runner = CliRunner()
 

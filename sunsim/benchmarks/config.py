@@ -162,5 +162,5 @@ class BenchmarkConfig(StrictModel):
 
 
 def load_benchmark_config(path: str | Path) -> BenchmarkConfig:
-    """Read and validate a benchmark TOML file; problems raise :class:`~sunsim.errors.ConfigError`."""
+    """Read and validate a benchmark TOML file; problems raise :class:`~sunsim.core.errors.ConfigError`."""
     return load_config(BenchmarkConfig, path)

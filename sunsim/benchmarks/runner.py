@@ -2,7 +2,7 @@
 
     result = run_benchmarks(chunks, camera, telemetry, methods=("sun-e", "tfs"))
     json.dump(result.to_json(), fh)
-    rich.print(result.table())
+    rich.print(result_table(result))
 
 ``chunks`` is any iterable of event arrays sorted by t (a reader yielding chunks of a large file,
 or a single array in a list); it is consumed once. To control the loop (progress display,
@@ -22,11 +22,11 @@ from typing import Any
 import numpy as np
 
 from sunsim.benchmarks.config import BenchmarkConfig
-from sunsim.benchmarks.framing import Window, Windower
 from sunsim.benchmarks.metrics import GroundTruth, Metrics, compute_metrics
 from sunsim.benchmarks.sun_e import SunETracker
 from sunsim.benchmarks.tfs import TFSTracker
 from sunsim.benchmarks.track import Track, TrackBuilder, Tracker
+from sunsim.events.stream.windows import Window, Windower
 from sunsim.scene.camera import CameraModel
 
 TRACKERS: dict[str, Callable[[CameraModel, BenchmarkConfig], Tracker]] = {
@@ -103,12 +103,6 @@ class BenchmarkResult:
                 entry["track"] = res.track.records()
             out["methods"][name] = entry
         return out
-
-    def table(self, title: str | None = None):
-        """A ``rich.table.Table`` of the metrics and throughput of every method."""
-        from sunsim.benchmarks.report import result_table
-
-        return result_table(self, title)
 
     def figure(self, path: str | Path, title: str = "") -> Path:
         """Save a PNG of estimated vs true centroid over time (see :mod:`sunsim.benchmarks.figures`)."""

@@ -37,9 +37,10 @@ import numpy as np
 
 from sunsim.benchmarks.circle_fit import fit_circle
 from sunsim.benchmarks.config import SunEConfig
-from sunsim.benchmarks.framing import Window, event_frame
 from sunsim.benchmarks.kalman import ConstantVelocityKalman
 from sunsim.benchmarks.track import Estimate
+from sunsim.events.stream.frames import event_frame
+from sunsim.events.stream.windows import Window
 
 _MODES = {"list": cv2.RETR_LIST, "external": cv2.RETR_EXTERNAL}
 

@@ -23,8 +23,9 @@ import cv2
 import numpy as np
 
 from sunsim.benchmarks.config import TFSConfig
-from sunsim.benchmarks.framing import Window, pixel_counts
 from sunsim.benchmarks.track import Estimate
+from sunsim.events.stream.frames import pixel_counts
+from sunsim.events.stream.windows import Window
 
 _NONE = Estimate(False, math.nan, math.nan, math.nan)
 

@@ -12,7 +12,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from sunsim.benchmarks.framing import Window
+from sunsim.events.stream.windows import Window
 from sunsim.scene.camera import CameraModel
 
 

@@ -38,8 +38,14 @@ def benchmark(
     """Track the Sun with the Sun-E method and/or TFS; print D, α/β errors per file (+ averages)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from sunsim.benchmarks import BenchmarkConfig, load_benchmark_config, run_benchmarks, summarize_sequences
-    from sunsim.errors import SunsimError
+    from sunsim.benchmarks import (
+        BenchmarkConfig,
+        load_benchmark_config,
+        result_table,
+        run_benchmarks,
+        summarize_sequences,
+    )
+    from sunsim.core.errors import SunsimError
     from sunsim.io.atomic import atomic_path
     from sunsim.io.formats import open_events
     from sunsim.io.formats.scene_meta import camera_from_metadata
@@ -82,7 +88,7 @@ def benchmark(
         name = path.stem
         alignment = (meta.get("metadata") or {}).get("alignment") or "unknown"
         results.append((name, alignment, result))
-        console.print(result.table(title=f"{path}  (telemetry: {'yes' if tel is not None else 'none: metrics unavailable'})"))
+        console.print(result_table(result, title=f"{path}  (telemetry: {'yes' if tel is not None else 'none: metrics unavailable'})"))
         out_json[str(path)] = result.to_json()
         if figure is not None:
             fig_path = figure if len(files) == 1 else figure.with_name(f"{figure.stem}-{name}{figure.suffix}")

@@ -10,7 +10,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 
 app = typer.Typer(
     help="sunsim: physics-based event-camera simulation of the Sun-E sun-sensor rig.",
@@ -42,7 +42,7 @@ def user_errors(func: Callable[..., Any]) -> Callable[..., Any]:
 def time_option(text: str | None, what: str) -> float | None:
     """A time option such as ``"5"``, ``"5 s"`` or ``"10ms"`` in seconds (None stays None);
     a bad value is a SunsimError naming the option."""
-    from sunsim.units import parse_quantity
+    from sunsim.core.units import parse_quantity
 
     if text is None:
         return None

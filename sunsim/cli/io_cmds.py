@@ -45,7 +45,7 @@ def export(
     fmt: Annotated[str | None, typer.Option("--format", help=f"one of {', '.join(EXPORT_FORMATS)} (default: from the extension)")] = None,
 ) -> None:
     """Convert an event file to npz, AEDAT4, EVT3, Prophesee HDF5 or sunsim HDF5 (streaming where possible)."""
-    from sunsim.errors import SunsimError
+    from sunsim.core.errors import SunsimError
     from sunsim.io.formats.export import export as do_export
 
     if fmt is not None and fmt not in EXPORT_FORMATS:
@@ -66,7 +66,7 @@ def show(
     """Draw an event frame (ON and OFF in two colours) with the true centroid and ghost annotations."""
     import math
 
-    from sunsim.errors import SunsimError
+    from sunsim.core.errors import SunsimError
     from sunsim.io.figures import plot_event_frame
     from sunsim.io.formats import open_events
 

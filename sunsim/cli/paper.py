@@ -28,10 +28,11 @@ def run_paper(
     json_out: Path | None,
 ) -> None:
     """Read (or simulate) the nine scenes, summarise them and print/write the target table."""
+    from sunsim.analysis import summarize
     from sunsim.cli.sim_cmds import run_simulation
     from sunsim.io.atomic import atomic_path
     from sunsim.scene import load_scene
-    from sunsim.validation import check_targets, summarize, targets_table
+    from sunsim.validation import check_targets, targets_table
 
     out_dir = report or Path("out") / "paper"
     stats = {}

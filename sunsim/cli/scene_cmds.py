@@ -12,7 +12,8 @@ import typer
 from rich.table import Table
 
 from sunsim.cli.common import app, console, time_option, user_errors
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
+
 
 @app.command()
 @user_errors
@@ -25,7 +26,8 @@ def telemetry(
     """Write the ground truth of a scene at 0.1 s: gimbal angles, α, β, centroid, sun vector."""
     from sunsim.io.telemetry_csv import write_telemetry_csv
     from sunsim.scene import load_scene
-    from sunsim.scene.telemetry import sample_times, telemetry as compute
+    from sunsim.scene.telemetry import sample_times
+    from sunsim.scene.telemetry import telemetry as compute
 
     sc = load_scene(scene)
     step = sc.config.scene.telemetry_interval
@@ -35,7 +37,7 @@ def telemetry(
             raise SunsimError("--interval: must be > 0")
     tel = compute(sc, sample_times(sc.duration, step))
     cam = sc.camera
-    from sunsim import __version__
+    from sunsim.core.version import __version__
 
     write_telemetry_csv(
         tel,
@@ -73,7 +75,7 @@ def check(files: Annotated[list[Path], typer.Argument(help="scene, lens or senso
     """Validate config files and print what they describe (exit 2 on the first bad file)."""
     from sunsim.config.base import read_toml
     from sunsim.config.sensor import load_sensor
-    from sunsim.errors import ConfigError
+    from sunsim.core.errors import ConfigError
     from sunsim.optics import load_lens
     from sunsim.scene import load_scene
     from sunsim.scene.telemetry import telemetry as compute
@@ -107,9 +109,9 @@ def check(files: Annotated[list[Path], typer.Argument(help="scene, lens or senso
 @user_errors
 def doctor() -> None:
     """Report the libLLVM, Mitsuba variant and package versions sunsim would use."""
-    from sunsim import __version__
     from sunsim._llvm import find_llvm_libraries, select_llvm
     from sunsim.backend import choose_variant, mitsuba
+    from sunsim.core.version import __version__
 
     console.print(f"sunsim {__version__}, Python {sys.version.split()[0]}")
     for lib in find_llvm_libraries():

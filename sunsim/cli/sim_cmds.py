@@ -21,7 +21,7 @@ def render(
     f_number: Annotated[float | None, typer.Option("--f-number", help="override the scene's f/#")] = None,
 ) -> None:
     """Render the sensor irradiance [W/m²] of a scene at one time: direct image, every ghost, flare."""
-    from sunsim.errors import SunsimError
+    from sunsim.core.errors import SunsimError
     from sunsim.optics.render import Renderer, save_npz, save_png
     from sunsim.scene import load_scene
 
@@ -43,7 +43,13 @@ def render(
 
 def run_simulation(scene, output: Path, start: float, duration: float | None, scale: float, resume: bool):
     """Simulate with a rich progress bar (Ctrl-C keeps the committed part for --resume)."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     from sunsim.simulate import simulate
 

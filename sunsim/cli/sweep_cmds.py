@@ -21,10 +21,17 @@ def sweep(
 ) -> None:
     """Run every point of a sweep (base scene × axes) into OUTDIR: one HDF5 and row per point,
     sweep.csv and a figure per axis. Finished points are kept: rerun to resume after Ctrl-C."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
-    from sunsim.validation.sweep import load_sweep
-    from sunsim.validation.sweep_run import run_sweep
+    from sunsim.experiments.sweep import load_sweep
+    from sunsim.experiments.sweep_run import run_sweep
 
     outdir = output or Path("out/sweeps") / config.stem
     sw = load_sweep(config, lens_dir=outdir / "lenses")

@@ -30,12 +30,12 @@ def validate(
     """Compare sequences statistic by statistic against the first (pass/fail); one file gives its
     statistics report; --paper checks the nine Sun-E scenes against the paper's targets;
     --v2e-style SCENE measures how far a v2e-style simulation of SCENE is from the full physics."""
-    from sunsim.errors import SunsimError
+    from sunsim.core.errors import SunsimError
     from sunsim.io.atomic import atomic_path
 
     if v2e_style is not None:
+        from sunsim.experiments.v2e_style import v2e_style_comparison
         from sunsim.scene import load_scene
-        from sunsim.validation.v2e_style import v2e_style_comparison
 
         if report is None:
             raise SunsimError("--v2e-style needs --report DIR (the two event files and the report go there)")
@@ -55,10 +55,10 @@ def validate(
         return
     if not files:
         raise SunsimError("give one event file (a summary report) or two or more to compare (or --paper)")
-    from sunsim.validation import compare, write_report
+    from sunsim.validation import compare, comparison_table, write_report
 
     comp = compare(files, tolerances=tolerances, offset_s=offset, benchmarks=benchmarks)
-    console.print(comp.table())
+    console.print(comparison_table(comp))
     if report is not None:
         path = write_report(comp, report)
         console.print(f"wrote {path}")

@@ -1,11 +1,11 @@
 """Shared machinery of the typed TOML configs (sensor, lens, scene).
 
 A config is plain data (a TOML file) validated into frozen pydantic models. Every problem is
-reported as a :class:`~sunsim.errors.ConfigError` naming the file, the dotted key and what was
+reported as a :class:`~sunsim.core.errors.ConfigError` naming the file, the dotted key and what was
 expected; nothing else escapes from loading a config.
 
 Dimensioned fields use the annotated types below (``Length``, ``Time``, ``Angle`` ...): they accept
-a bare number in the canonical unit or a ``"<number> <unit>"`` string (see :mod:`sunsim.units`).
+a bare number in the canonical unit or a ``"<number> <unit>"`` string (see :mod:`sunsim.core.units`).
 """
 
 from __future__ import annotations
@@ -14,10 +14,16 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError, ValidationInfo
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    ValidationError,
+    ValidationInfo,
+)
 
-from sunsim.errors import ConfigError
-from sunsim.units import parse_quantity
+from sunsim.core.errors import ConfigError
+from sunsim.core.units import parse_quantity
 
 
 def _quantity(dimension: str) -> BeforeValidator:
@@ -68,7 +74,7 @@ def resolve_path(value: str | Path, info: ValidationInfo, what: str) -> Path:
 def spectrum_reference(value: str, info: ValidationInfo) -> str:
     """A spectrum config value: a built-in name (``"am0"``) as is, else a CSV path resolved
     relative to the config file and checked to exist (for field validators)."""
-    from sunsim.scene.spectrum import BUILTIN_SPECTRA
+    from sunsim.core.spectrum import BUILTIN_SPECTRA
 
     if value in BUILTIN_SPECTRA:
         return value

@@ -30,7 +30,8 @@ from sunsim.config.base import (
     resolve_path,
     spectrum_reference,
 )
-from sunsim.units import SOLAR_CONSTANT_W_M2
+from sunsim.config.trajectory import plan_trajectory
+from sunsim.core.units import SOLAR_CONSTANT_W_M2
 
 ALIGNMENT_PRESETS: dict[str, tuple[float, float, float]] = {
     "center": (0.0, 0.0, 0.0),
@@ -39,10 +40,6 @@ ALIGNMENT_PRESETS: dict[str, tuple[float, float, float]] = {
 }
 """Boresight offsets (azimuth, elevation, roll) [deg] of the named alignments. The paper gives no
 numbers; 1.8° keeps the Sun on the 5.0°-tall field (half-height 2.5°) but well off axis."""
-
-DIRECTIONS = {"left": ("azimuth", -1), "right": ("azimuth", 1), "down": ("elevation", -1), "up": ("elevation", 1)}
-"""Table 1 ``Direction`` labels: the gimbal's motion (axis, sign of the angular velocity)."""
-
 
 class SceneInfo(StrictModel):
     """``[scene]``: identification, duration and seed."""
@@ -215,8 +212,7 @@ class GimbalSection(StrictModel):
 
     @model_validator(mode="after")
     def _plan_is_valid(self) -> GimbalSection:
-        from sunsim.scene.gimbal import plan_trajectory
-
+        
         plan_trajectory(self)  # raises ValueError naming the segment
         return self
 

@@ -30,7 +30,14 @@ from typing import Literal
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from sunsim.config.base import Frequency, Length, StrictModel, Time, load_config, spectrum_reference
+from sunsim.config.base import (
+    Frequency,
+    Length,
+    StrictModel,
+    Time,
+    load_config,
+    spectrum_reference,
+)
 
 IMX636_BIAS_RANGES: dict[str, tuple[int, int]] = {
     "bias_diff_on": (-85, 140),
@@ -82,7 +89,7 @@ class SensorGeometry(StrictModel):
 # ---------------------------------------------------------------------------------------------
 # [pixel]: the IMX636 pixel model (sunsim.events). Every default below is the nominal value of
 # sensors/imx636.toml, so a sensor file without [pixel] gets the IMX636 model. Currents are plain
-# numbers in ampere (sunsim.units has no current dimension); thresholds are in natural-log units
+# numbers in ampere (sunsim.core.units has no current dimension); thresholds are in natural-log units
 # of photocurrent (ln(1.25) = 0.223 is a 25 % contrast step).
 # ---------------------------------------------------------------------------------------------
 
@@ -207,5 +214,5 @@ class SensorConfig(StrictModel):
 
 
 def load_sensor(path: str | Path) -> SensorConfig:
-    """Load and validate a sensor TOML file (raises :class:`~sunsim.errors.ConfigError`)."""
+    """Load and validate a sensor TOML file (raises :class:`~sunsim.core.errors.ConfigError`)."""
     return load_config(SensorConfig, path)

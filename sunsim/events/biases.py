@@ -38,8 +38,12 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from sunsim.config.sensor import BiasSet, PixelConfig, SensorConfig
-from sunsim.events.photo import effective_responsivity, irradiance_gain, saturation_irradiance
-from sunsim.scene.spectrum import load_spectrum
+from sunsim.core.spectrum import load_spectrum
+from sunsim.events.photo import (
+    effective_responsivity,
+    irradiance_gain,
+    saturation_irradiance,
+)
 
 
 def bias_factor(offset: float, counts_per_efold: float) -> float:

@@ -21,7 +21,14 @@ import numpy as np
 from sunsim.events.biases import PixelParams
 from sunsim.events.dtype import EVENT_DTYPE
 from sunsim.events.noise import PixelConstants, draw_constants
-from sunsim.events.pixel import RAW_SLOT, ModelConstants, PixelState, clipped_irradiance, current_of, init_state
+from sunsim.events.pixel import (
+    RAW_SLOT,
+    ModelConstants,
+    PixelState,
+    clipped_irradiance,
+    current_of,
+    init_state,
+)
 from sunsim.events.reference import StepStats, max_relative_change, reference_step
 
 

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sunsim.core.rng import component_rng
 from sunsim.events.biases import PixelParams
 from sunsim.events.rng import noise_key
-from sunsim.scene.noise import component_rng
 
 
 @dataclass(frozen=True, eq=False)

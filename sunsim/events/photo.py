@@ -21,7 +21,7 @@ import math
 import numpy as np
 from scipy.special import erfc, erfcinv
 
-from sunsim.scene.spectrum import Spectrum
+from sunsim.core.spectrum import Spectrum
 
 PLANCK_H = 6.62607015e-34
 """Planck constant [J s] (exact, SI 2019)."""

@@ -31,8 +31,8 @@ from sunsim.events.pixel import (
     RECORD_FIELDS,
     ModelConstants,
     PixelState,
-    clipped_irradiance,
     cascade_step,
+    clipped_irradiance,
     current_of,
     safe_time,
 )

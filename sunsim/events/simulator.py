@@ -2,7 +2,7 @@
 
 Pipeline per chunk: pixel array (:class:`~sunsim.events.model.PixelArray`) → readout limit
 (:class:`~sunsim.events.readout.ReadoutLimiter`) → online hot-pixel filter
-(:class:`~sunsim.events.filters.OnlineHotPixelFilter`, on by default, as in Sun-E). The filter
+(:class:`~sunsim.events.stream.hot_pixels.OnlineHotPixelFilter`, on by default, as in Sun-E). The filter
 releases events one window (1 s by default) at a time, so with it on the first chunks are empty
 and later chunks carry a whole window; every event comes out exactly once, in time order.
 
@@ -59,9 +59,9 @@ import numpy as np
 from sunsim.config.sensor import BiasSet, SensorConfig
 from sunsim.events.biases import PixelParams, pixel_params
 from sunsim.events.dtype import EVENT_DTYPE
-from sunsim.events.filters import HotPixelFilterConfig, OnlineHotPixelFilter
 from sunsim.events.model import PixelArray
 from sunsim.events.readout import ReadoutLimiter
+from sunsim.events.stream.hot_pixels import HotPixelFilterConfig, OnlineHotPixelFilter
 
 Irradiance = Callable[[float], np.ndarray]
 """irradiance(t [s]) → float32 (H, W) sensor-plane irradiance [W/m²]."""

@@ -32,9 +32,17 @@ from typing import Any
 import h5py
 import numpy as np
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
+from sunsim.core.version import __version__
 from sunsim.events.dtype import EVENT_DTYPE, as_events
-from sunsim.io.formats.h5tree import STR, get_table, get_tree, put_table, put_tree, to_jsonable
+from sunsim.io.formats.h5tree import (
+    STR,
+    get_table,
+    get_tree,
+    put_table,
+    put_tree,
+    to_jsonable,
+)
 from sunsim.io.formats.scene_meta import scene_config_texts, scene_metadata
 from sunsim.io.formats.stats import StreamStats
 from sunsim.io.telemetry_csv import UNITS as TELEMETRY_UNITS
@@ -64,12 +72,6 @@ def partial_path(path: str | Path) -> Path:
     """The hidden temporary file that :class:`EventWriter` writes before renaming it to ``path``."""
     path = Path(path)
     return path.with_name(f".{path.name}.partial")
-
-
-def _version() -> str:
-    import sunsim
-
-    return sunsim.__version__
 
 
 class EventWriter:
@@ -130,7 +132,7 @@ class EventWriter:
                 "complete": False,
             }
         )
-        f.attrs.create("sunsim_version", _version(), dtype=STR)
+        f.attrs.create("sunsim_version", __version__, dtype=STR)
         opts = {"compression_opts": 4} if compression == "gzip" else {}
         ds = f.create_dataset(
             "events",

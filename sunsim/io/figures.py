@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sunsim.events.stream.frames import OFF_RGB, ON_RGB, on_off_image
 from sunsim.io.atomic import atomic_path
 from sunsim.scene.telemetry import Telemetry
 
@@ -81,12 +82,7 @@ def plot_event_frame(
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle
 
-    img = np.zeros((height, width, 3), dtype=np.float32)
-    for pol, colour in ((1, (0.3, 0.85, 1.0)), (0, (1.0, 0.35, 0.25))):
-        ev = events[events["p"] == pol]
-        counts = np.bincount(ev["y"].astype(np.int64) * width + ev["x"], minlength=width * height)
-        mask = counts.reshape(height, width) > 0
-        img[mask] = colour
+    img = on_off_image(events, width, height, both=OFF_RGB)  # OFF drawn over ON, as Sun-E's figures
     fig, ax = plt.subplots(figsize=(12.8, 7.6))
     ax.imshow(img, interpolation="nearest")
     n_on = int(np.count_nonzero(events["p"] == 1))
@@ -99,8 +95,8 @@ def plot_event_frame(
         ax.add_patch(Circle((gx, gy), gr, fill=False, color="lime", lw=1.0))
         if i == 0:
             handles.append(ax.plot([], [], "o", mfc="none", color="lime", label="ghost annotation")[0])
-    handles.append(ax.plot([], [], "s", color=(0.3, 0.85, 1.0), label=f"ON ({n_on})")[0])
-    handles.append(ax.plot([], [], "s", color=(1.0, 0.35, 0.25), label=f"OFF ({events.size - n_on})")[0])
+    handles.append(ax.plot([], [], "s", color=ON_RGB, label=f"ON ({n_on})")[0])
+    handles.append(ax.plot([], [], "s", color=OFF_RGB, label=f"OFF ({events.size - n_on})")[0])
     ax.legend(handles=handles, loc="upper right", fontsize=9, framealpha=0.6)
     ax.set_xlim(-0.5, width - 0.5)
     ax.set_ylim(height - 0.5, -0.5)

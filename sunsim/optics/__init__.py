@@ -13,9 +13,30 @@ renderer (:mod:`~sunsim.optics.trace`, :mod:`~sunsim.optics.render`) and the Mit
 * :mod:`~sunsim.optics.zmx` — import of Zemax ``.zmx`` prescriptions, writing lens TOML files.
 """
 
-from sunsim.optics.coatings import RT, Coating, coating_names, fresnel_rt, get_coating, register_coating, thin_film_rt
-from sunsim.optics.glass import AIR, AbbeGlass, Glass, SellmeierGlass, get_glass, glass_names
-from sunsim.optics.lens import LensModel, Surface, focus_gap_mm, lens_from_dict, load_lens
+from sunsim.optics.coatings import (
+    RT,
+    Coating,
+    coating_names,
+    fresnel_rt,
+    get_coating,
+    register_coating,
+    thin_film_rt,
+)
+from sunsim.optics.glass import (
+    AIR,
+    AbbeGlass,
+    Glass,
+    SellmeierGlass,
+    get_glass,
+    glass_names,
+)
+from sunsim.optics.lens import (
+    LensModel,
+    Surface,
+    focus_gap_mm,
+    lens_from_dict,
+    load_lens,
+)
 from sunsim.optics.paraxial import ParaxialResult, analyse
 
 __all__ = [

@@ -1,7 +1,7 @@
 """How the surfaces of a lens file fit together: the rules beyond single values.
 
 Each check returns ``(dotted key, message)`` problems (keys such as ``surfaces[4].thickness``);
-:func:`sunsim.optics.lens.lens_from_dict` raises them as one :class:`~sunsim.errors.ConfigError`.
+:func:`sunsim.optics.lens.lens_from_dict` raises them as one :class:`~sunsim.core.errors.ConfigError`.
 """
 
 from __future__ import annotations

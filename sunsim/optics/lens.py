@@ -2,7 +2,7 @@
 
 ``load_lens(path)`` reads a lens file (format: :mod:`sunsim.optics.prescription`), checks it
 (:mod:`sunsim.optics.checks`) and returns a :class:`LensModel`; every problem is one
-:class:`~sunsim.errors.ConfigError` naming the file and key. Lengths are in mm, wavelengths in nm,
+:class:`~sunsim.core.errors.ConfigError` naming the file and key. Lengths are in mm, wavelengths in nm,
 angles in radians.
 """
 
@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from sunsim.config.base import read_toml, validate
-from sunsim.errors import ConfigError
+from sunsim.core.errors import ConfigError
 from sunsim.optics.checks import check_prescription, glass_of, sag
 from sunsim.optics.coatings import RT, Coating, get_coating, multilayer
 from sunsim.optics.glass import AIR, Glass

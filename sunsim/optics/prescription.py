@@ -45,12 +45,18 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import BeforeValidator, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BeforeValidator,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from sunsim.config.base import Length, StrictModel, Wavelength, errors_from_validation
+from sunsim.core.units import parse_quantity
 from sunsim.optics.coatings import coating_names
 from sunsim.optics.glass import get_glass
-from sunsim.units import parse_quantity
 
 _FLAT_WORDS = {"inf", "+inf", "-inf", "infinity", "+infinity", "-infinity", "flat"}
 

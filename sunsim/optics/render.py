@@ -36,7 +36,12 @@ from sunsim.optics.trace.frame import PathSet, Quality, build_path_set, render_p
 from sunsim.optics.trace.images import PathImage, SensorGrid, compose, compose_window
 from sunsim.optics.trace.lens_data import TraceLens
 from sunsim.optics.trace.motion import Keyframe, blend, keyframe_times
-from sunsim.optics.trace.scatter import ScatterModel, ScatterSetup, build_scatter, render_scatter
+from sunsim.optics.trace.scatter import (
+    ScatterModel,
+    ScatterSetup,
+    build_scatter,
+    render_scatter,
+)
 
 BACKGROUND_INTERVAL = 1e-3
 """Default knot spacing [s] of the interpolated background used by :func:`sunsim.simulate`

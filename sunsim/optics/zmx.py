@@ -6,7 +6,7 @@ and returns a lens dict in sunsim's format (:mod:`sunsim.optics.prescription`), 
 :func:`write_lens_toml` writes out for a person to read and edit. Supported: spherical/flat
 ``STANDARD`` surfaces, a flat stop, an object at infinity (the object distance is ignored).
 Anything else (conics, aspheres, coordinate breaks, mirrors, a stop on a curved surface) is a
-:class:`~sunsim.errors.ConfigError` naming the ``SURF``, never a silently different lens.
+:class:`~sunsim.core.errors.ConfigError` naming the ``SURF``, never a silently different lens.
 
 Zemax files carry no sensor package, so unless the file already ends in a flat cover glass one
 is inserted (``cover_glass``); the air gap in front of it is shortened so that the image stays
@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sunsim.errors import ConfigError
+from sunsim.core.errors import ConfigError
 from sunsim.optics.glass import UnknownGlassError, get_glass
 
 _UNIT_MM = {"MM": 1.0, "CM": 10.0, "IN": 25.4, "METER": 1000.0, "M": 1000.0}

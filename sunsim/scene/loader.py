@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 from sunsim.config.base import read_toml, validate
 from sunsim.config.scene import SceneConfig
 from sunsim.config.sensor import BiasSet, SensorConfig, load_sensor
-from sunsim.errors import ConfigError
+from sunsim.core.errors import ConfigError
 from sunsim.scene.camera import CameraModel
 
 if TYPE_CHECKING:

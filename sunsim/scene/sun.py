@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sunsim.config.scene import SunSection
-from sunsim.scene.noise import SineSum, component_rng, peak_to_peak_ratio
-from sunsim.scene.spectrum import Spectrum, load_spectrum
+from sunsim.core.rng import SineSum, component_rng, peak_to_peak_ratio
+from sunsim.core.spectrum import Spectrum, load_spectrum
 
 DRIFT_MAX_HZ = 10.0
 """Upper frequency of the lamp drift [Hz]; faster fluctuations are the ripple."""

@@ -1,60 +1,51 @@
-"""Validation of event sequences: statistics with uncertainties, distances, Sun-E targets, report.
+"""Validation of event sequences: comparison statistic by statistic, whole-stream distances, the
+Sun-E paper's targets, the HTML report.
 
 Scripting API::
 
-    from sunsim.validation import compare, summarize, check_targets, write_report
-    st = summarize("scene.h5")                 # Stats of one file (any readable format)
+    from sunsim.analysis import summarize
+    from sunsim.validation import compare, check_targets, comparison_table, write_report
     comp = compare(["real.h5", "sim.h5"])      # the first is the reference
-    comp.passed, comp.table(), comp.to_json()
+    comp.passed, comparison_table(comp), comp.to_json()
     write_report(comp, "out/validation")       # report.html + PNGs + comparison.json
-    results = check_targets({1: st1, ..., 9: st9})   # Sun-E Table 1 and §3 phenomena
+    results = check_targets({1: summarize(f1), ..., 9: summarize(f9)})   # Table 1 and §3
 
-Modules: :mod:`~.config` (analysis parameters, tolerances), :mod:`~.summary` (the streaming
-pass), :mod:`~.stats` and :mod:`~.measures` (what is measured), :mod:`~.radial`,
-:mod:`~.background`, :mod:`~.ghosts`, :mod:`~.iei`, :mod:`~.annotations`, :mod:`~.blocks`
-(time bins, bootstrap), :mod:`~.align`, :mod:`~.distances`, :mod:`~.joint`, :mod:`~.compare`,
-:mod:`~.targets`, :mod:`~.figures`, :mod:`~.report`, :mod:`~.tables`, :mod:`~.sources`.
+The statistics themselves are :mod:`sunsim.analysis`. Modules: :mod:`~.config` (tolerances),
+:mod:`~.align` (time and space alignment), :mod:`~.distances`, :mod:`~.joint` (paired frames),
+:mod:`~.compare`, :mod:`~.targets`, :mod:`~.figures`, :mod:`~.report`, :mod:`~.tables`.
 Definitions and sources: ``validation/README.md``.
 """
 
 from sunsim.validation.align import Alignment, estimate_alignment
-from sunsim.validation.blocks import Measure
 from sunsim.validation.compare import Comparison, Pairing, compare
-from sunsim.validation.config import AnalysisConfig, Tolerance, Tolerances, load_analysis_config, load_tolerances
+from sunsim.validation.config import Tolerance, Tolerances, load_tolerances
 from sunsim.validation.distances import Difference, DistanceResult
-from sunsim.validation.radial import RingShape, ring_shape
 from sunsim.validation.report import write_report
-from sunsim.validation.sources import ArraySource
-from sunsim.validation.stats import STATISTICS, Stats
-from sunsim.validation.summary import summarize
-from sunsim.validation.tables import stats_table, targets_table
-from sunsim.validation.targets import SunETargets, TargetResult, check_targets, load_targets
+from sunsim.validation.tables import comparison_table, stats_table, targets_table
+from sunsim.validation.targets import (
+    SunETargets,
+    TargetResult,
+    check_targets,
+    load_targets,
+)
 
 __all__ = [
-    "STATISTICS",
     "Alignment",
-    "AnalysisConfig",
-    "ArraySource",
     "Comparison",
     "Difference",
     "DistanceResult",
-    "Measure",
     "Pairing",
-    "RingShape",
-    "Stats",
     "SunETargets",
     "TargetResult",
     "Tolerance",
     "Tolerances",
     "check_targets",
     "compare",
+    "comparison_table",
     "estimate_alignment",
-    "load_analysis_config",
     "load_targets",
     "load_tolerances",
-    "ring_shape",
     "stats_table",
-    "summarize",
     "targets_table",
     "write_report",
 ]

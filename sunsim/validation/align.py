@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from sunsim.validation.stats import Stats
+from sunsim.analysis.stats import Stats
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sunsim.analysis.config import AnalysisConfig
+from sunsim.analysis.sources import SourceLike, as_source
+from sunsim.analysis.stats import Stats
+from sunsim.analysis.summary import summarize
 from sunsim.io.formats import EventSource
 from sunsim.validation.align import Alignment, estimate_alignment
-from sunsim.validation.config import AnalysisConfig, Tolerances, load_tolerances
+from sunsim.validation.config import Tolerances, load_tolerances
 from sunsim.validation.distances import (
     Difference,
     DistanceResult,
@@ -26,9 +30,6 @@ from sunsim.validation.distances import (
     rate_curve_l1,
 )
 from sunsim.validation.joint import FramePair, joint_pass
-from sunsim.validation.sources import SourceLike, as_source
-from sunsim.validation.stats import Stats
-from sunsim.validation.summary import summarize
 
 
 @dataclass
@@ -72,13 +73,6 @@ class Comparison:
     def passed(self) -> bool:
         """True when every sequence passes every required check against the reference."""
         return all(p.passed for p in self.pairings)
-
-    def table(self, title: str | None = None):
-        """A ``rich.table.Table``: statistics (value ± σ per sequence, Δ and verdict per
-        compared sequence), then the whole-stream distances."""
-        from sunsim.validation.tables import comparison_table
-
-        return comparison_table(self, title)
 
     def to_json(self, include_series: bool = False) -> dict[str, Any]:
         """JSON-ready dict: per-sequence statistics, per-pairing alignment, differences,
@@ -168,7 +162,7 @@ def compare(
     ``paths_or_sources``: paths (any readable format), EventSources or EVENT_DTYPE arrays (with
     ``resolution`` (width, height) [px]); ``labels``: names (default: file stems);
     ``telemetry``/``ghosts``: one table for all, a list with one per sequence, or None (each
-    file's own tables; see :func:`~sunsim.validation.summary.summarize`); ``tolerances``: a
+    file's own tables; see :func:`~sunsim.analysis.summary.summarize`); ``tolerances``: a
     :class:`Tolerances`, a TOML path, or None (``validation/tolerances.toml``); ``offset_s``:
     known offset [s] of each non-reference sequence (t_b = t_a + offset; one value for all, a
     list, None entries estimated); ``drift``: also estimate clock drift; ``benchmarks``: run the

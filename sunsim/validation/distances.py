@@ -34,9 +34,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from sunsim.validation.blocks import Measure, finite
-from sunsim.validation.config import AnalysisConfig, Tolerance, Tolerances
-from sunsim.validation.stats import Stats, unit_of
+from sunsim.analysis.blocks import Measure, finite
+from sunsim.analysis.config import AnalysisConfig
+from sunsim.analysis.stats import Stats, unit_of
+from sunsim.validation.config import Tolerance, Tolerances
 
 RATE_L1_BIN_S = 0.1
 """Bin of the rate-curve distance [s] (the Sun-E telemetry interval)."""

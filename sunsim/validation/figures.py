@@ -11,14 +11,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from sunsim.analysis.stats import Stats
+from sunsim.events.stream.frames import OFF_RGB, ON_RGB, on_off_image
 from sunsim.io.figures import save_figure
-from sunsim.validation.stats import Stats
 
 if TYPE_CHECKING:
     from sunsim.validation.compare import Comparison
 
-ON_RGB = (0.3, 0.85, 1.0)
-OFF_RGB = (1.0, 0.35, 0.25)
 COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 
@@ -34,22 +33,6 @@ def _plt():
 def _save(fig, path: Path) -> Path:
     _plt()
     return save_figure(fig, path, dpi=100)
-
-
-def frame_image(events: np.ndarray, width: int, height: int, pool: int = 2) -> np.ndarray:
-    """RGB image (height/pool, width/pool, 3) of an event frame: a pooled pixel is cyan where
-    ON events fell, red where OFF events fell, white where both, black elsewhere."""
-    h, w = -(-height // pool), -(-width // pool)
-    img = np.zeros((h, w, 3), dtype=np.float32)
-    if events.size == 0:
-        return img
-    lin = (events["y"] // pool).astype(np.int64) * w + events["x"] // pool
-    on = np.bincount(lin[events["p"] == 1], minlength=h * w).reshape(h, w) > 0
-    off = np.bincount(lin[events["p"] != 1], minlength=h * w).reshape(h, w) > 0
-    img[on] = ON_RGB
-    img[off] = OFF_RGB
-    img[on & off] = (1.0, 1.0, 1.0)
-    return img
 
 
 def plot_frames(
@@ -75,7 +58,7 @@ def plot_frames(
                 continue
             t, ev, c = frames[i]
             ax.imshow(
-                frame_image(ev, width, height), interpolation="nearest", extent=(-0.5, width - 0.5, height - 0.5, -0.5)
+                on_off_image(ev, width, height, pool=2), interpolation="nearest", extent=(-0.5, width - 0.5, height - 0.5, -0.5)
             )
             if c is not None:
                 ax.plot(*c, "+", color="yellow", ms=12, mew=1.5)

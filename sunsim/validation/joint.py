@@ -15,13 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sunsim.benchmarks.framing import Window, iter_windows
+from sunsim.analysis.config import AnalysisConfig
+from sunsim.analysis.stats import Stats
 from sunsim.events.dtype import EVENT_DTYPE
+from sunsim.events.stream.windows import Window, iter_windows
 from sunsim.io.formats import EventSource
 from sunsim.validation.align import Alignment
-from sunsim.validation.config import AnalysisConfig
 from sunsim.validation.distances import RATE_L1_BIN_S, hellinger
-from sunsim.validation.stats import Stats
 
 
 @dataclass

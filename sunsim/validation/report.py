@@ -15,11 +15,11 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
+from sunsim.analysis.blocks import finite
+from sunsim.analysis.stats import BENCH_METRICS, STATISTICS, describe
 from sunsim.io.atomic import atomic_path
-from sunsim.validation.blocks import finite
 from sunsim.validation.compare import Comparison
 from sunsim.validation.distances import __doc__ as DISTANCES_DOC
-from sunsim.validation.stats import BENCH_METRICS, STATISTICS, describe
 from sunsim.validation.targets import TargetResult
 
 CSS = """

@@ -7,8 +7,8 @@ from typing import TYPE_CHECKING
 
 from rich.table import Table
 
-from sunsim.validation.blocks import finite
-from sunsim.validation.stats import Stats
+from sunsim.analysis.blocks import finite
+from sunsim.analysis.stats import Stats
 
 if TYPE_CHECKING:
     from sunsim.validation.compare import Comparison

@@ -25,9 +25,9 @@ from pathlib import Path
 
 from pydantic import Field
 
+from sunsim.analysis.stats import Stats
 from sunsim.config.base import StrictModel, load_config
 from sunsim.validation.config import VALIDATION_DIR
-from sunsim.validation.stats import Stats
 
 DEFAULT_TARGETS = VALIDATION_DIR / "sun-e-targets.toml"
 """The shipped Sun-E targets."""

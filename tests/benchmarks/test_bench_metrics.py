@@ -8,7 +8,14 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from sunsim.benchmarks.metrics import GroundTruth, Metrics, average_metrics, compute_metrics, max_latitude_deg, wrap_deg
+from sunsim.benchmarks.metrics import (
+    GroundTruth,
+    Metrics,
+    average_metrics,
+    compute_metrics,
+    max_latitude_deg,
+    wrap_deg,
+)
 from sunsim.benchmarks.report import summarize_sequences
 from sunsim.benchmarks.track import Track, TrackBuilder
 from sunsim.scene.camera import CameraModel

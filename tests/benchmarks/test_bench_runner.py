@@ -8,10 +8,16 @@ import numpy as np
 import pytest
 from rich.console import Console
 
-from sunsim.benchmarks import BenchmarkConfig, BenchmarkRunner, load_benchmark_config, run_benchmarks
+from sunsim.benchmarks import (
+    BenchmarkConfig,
+    BenchmarkRunner,
+    load_benchmark_config,
+    run_benchmarks,
+)
+from sunsim.benchmarks.report import result_table
 from sunsim.benchmarks.runner import resolve_methods
 from sunsim.benchmarks.synthetic import moving_ring_stream, moving_ring_truth
-from sunsim.errors import ConfigError
+from sunsim.core.errors import ConfigError
 from sunsim.scene.camera import CameraModel
 
 CAM = CameraModel.centred(1280, 720, 0.00486, 40.0)
@@ -71,13 +77,13 @@ def test_without_telemetry_metrics_are_none(stream):
     assert m.window_detection_fraction > 0.9
     json.dumps(res.to_json(), allow_nan=False)
     console = Console(record=True, width=160)
-    console.print(res.table())
+    console.print(result_table(res))
     assert "no telemetry" in console.export_text()
 
 
 def test_table_and_figure(result, tmp_path):
     console = Console(record=True, width=160)
-    console.print(result.table(title="synthetic"))
+    console.print(result_table(result, title="synthetic"))
     text = console.export_text()
     assert "sun-e" in text and "tfs" in text and "100.0" in text
     png = result.figure(tmp_path / "track.png", "synthetic")

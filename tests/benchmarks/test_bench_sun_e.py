@@ -8,10 +8,15 @@ import numpy as np
 import pytest
 
 from sunsim.benchmarks.config import SunEConfig
-from sunsim.benchmarks.framing import Window
 from sunsim.benchmarks.kalman import ConstantVelocityKalman
 from sunsim.benchmarks.sun_e import SunETracker
-from sunsim.benchmarks.synthetic import disk_events, merge_events, noise_events, ring_events
+from sunsim.benchmarks.synthetic import (
+    disk_events,
+    merge_events,
+    noise_events,
+    ring_events,
+)
+from sunsim.events.stream.windows import Window
 
 W, H = 1280, 720
 

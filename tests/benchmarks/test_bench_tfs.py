@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from sunsim.benchmarks.config import TFSConfig
-from sunsim.benchmarks.framing import Window
 from sunsim.benchmarks.synthetic import merge_events, noise_events, ring_events
 from sunsim.benchmarks.tfs import TFSTracker, weighted_centroid
+from sunsim.events.stream.windows import Window
 
 W, H = 1280, 720
 TOL = 3.5

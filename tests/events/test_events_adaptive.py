@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 from events_helpers import matched_timing_errors
 
-from sunsim.events import EventSimulator, FixedSteps, MovingSpot, PixelParams, StepPolicy
+from sunsim.events import (
+    EventSimulator,
+    FixedSteps,
+    MovingSpot,
+    PixelParams,
+    StepPolicy,
+)
 
 
 def test_adaptive_steps_match_fine_fixed_steps_within_the_timing_bound(backend):

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 from events_helpers import run_frames
 
-from sunsim.events import EventSimulator, MovingSpot, PixelArray, PixelParams, numba_available
+from sunsim.events import (
+    EventSimulator,
+    MovingSpot,
+    PixelArray,
+    PixelParams,
+    numba_available,
+)
 
 SPOT_PEAK = 5e5  # W/m², saturates the core
 

@@ -10,9 +10,14 @@ import pytest
 
 from sunsim.config.base import validate
 from sunsim.config.sensor import BiasSet, PixelConfig, SensorConfig, load_sensor
-from sunsim.errors import ConfigError
-from sunsim.events import PixelParams, effective_responsivity, pixel_params, pixel_params_from
-from sunsim.scene.spectrum import Spectrum
+from sunsim.core.errors import ConfigError
+from sunsim.core.spectrum import Spectrum
+from sunsim.events import (
+    PixelParams,
+    effective_responsivity,
+    pixel_params,
+    pixel_params_from,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 IMX636 = REPO / "sensors" / "imx636.toml"

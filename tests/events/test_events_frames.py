@@ -8,7 +8,15 @@ import numpy as np
 import pytest
 from events_helpers import matched_timing_errors
 
-from sunsim.events import EventSimulator, FixedSteps, FrameSteps, MovingSpot, PixelArray, PixelParams, StepPolicy
+from sunsim.events import (
+    EventSimulator,
+    FixedSteps,
+    FrameSteps,
+    MovingSpot,
+    PixelArray,
+    PixelParams,
+    StepPolicy,
+)
 
 
 def _both_backends(p, spot, times, sub_dlog, sub_dt, t_stop=np.inf):

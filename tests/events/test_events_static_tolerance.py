@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 from events_helpers import per_pixel
 
-from sunsim.events import EventSimulator, FixedSteps, MovingSpot, PixelParams, StepPolicy
+from sunsim.events import (
+    EventSimulator,
+    FixedSteps,
+    MovingSpot,
+    PixelParams,
+    StepPolicy,
+)
 from sunsim.events.model import numba_available
 
 pytestmark = pytest.mark.skipif(not numba_available(), reason="numba not installed")

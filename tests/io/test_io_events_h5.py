@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.events.dtype import EVENT_DTYPE
 from sunsim.io import events_h5 as E
 

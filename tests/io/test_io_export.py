@@ -11,7 +11,7 @@ import pytest
 from io_spec_decoders import decode_evt3, inivation_events, same_events
 from sunsim_testpaths import REAL_DATA
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.events.dtype import EVENT_DTYPE
 from sunsim.io import events_h5
 from sunsim.io.formats import open_events

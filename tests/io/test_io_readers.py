@@ -5,10 +5,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from io_spec_decoders import decode_dat, decode_evt2, decode_evt3, inivation_events, same_events
+from io_spec_decoders import (
+    decode_dat,
+    decode_evt2,
+    decode_evt3,
+    inivation_events,
+    same_events,
+)
 from sunsim_testpaths import REAL_DATA
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.events.dtype import EVENT_DTYPE
 from sunsim.io.formats import detect_format, open_events
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from optics_testdata import LENS_DIR, SHIPPED, lens_dict
 
-from sunsim.errors import ConfigError
+from sunsim.core.errors import ConfigError
 from sunsim.optics import LensModel, lens_from_dict, load_lens
 
 

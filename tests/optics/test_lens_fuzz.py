@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from optics_testdata import SHIPPED, lens_dict
 
-from sunsim.errors import ConfigError
+from sunsim.core.errors import ConfigError
 from sunsim.optics import LensModel, lens_from_dict
 from sunsim.optics.glass import catalogue
 from sunsim.optics.prescription import _FLAT_WORDS as FLAT_WORDS

@@ -4,7 +4,7 @@ import pytest
 from optics_testdata import DATA_DIR
 
 from sunsim.config.base import read_toml
-from sunsim.errors import ConfigError
+from sunsim.core.errors import ConfigError
 from sunsim.optics import lens_from_dict, load_lens
 from sunsim.optics.zmx import CoverGlass, read_zmx, write_lens_toml
 

@@ -9,7 +9,15 @@ import numpy as np
 import pytest
 
 from sunsim.optics.coatings import fresnel_rt
-from sunsim.optics.trace import Bands, Quality, SensorGrid, TraceLens, build_path_set, compose, render_paths
+from sunsim.optics.trace import (
+    Bands,
+    Quality,
+    SensorGrid,
+    TraceLens,
+    build_path_set,
+    compose,
+    render_paths,
+)
 from sunsim.optics.trace.kernel import PackedLens, PathTable, Rays, trace
 from sunsim.optics.trace.ledger import energy_ledger, sun_direction_lens
 from sunsim.optics.trace.lens_data import rt_closure_error
@@ -26,7 +34,7 @@ def test_r_plus_t_is_one_at_every_interface(lens):
 
 
 def _spectrum():
-    from sunsim.scene.spectrum import load_spectrum
+    from sunsim.core.spectrum import load_spectrum
 
     return load_spectrum("am0").scaled_to(1361.0)
 

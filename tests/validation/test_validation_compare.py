@@ -7,7 +7,14 @@ import json
 import numpy as np
 import pytest
 
-from sunsim.validation import AnalysisConfig, Tolerances, compare, estimate_alignment, summarize, write_report
+from sunsim.analysis import AnalysisConfig, summarize
+from sunsim.validation import (
+    Tolerances,
+    compare,
+    comparison_table,
+    estimate_alignment,
+    write_report,
+)
 
 RES = (640, 480)
 
@@ -133,7 +140,7 @@ def test_json_table_and_report(self_comparison, tmp_path):
     from rich.console import Console
 
     console = Console(record=True, width=200)
-    console.print(comp.table())
+    console.print(comparison_table(comp))
     assert "noise_rate_hz_px" in console.export_text()
     path = write_report(comp, tmp_path / "report")
     html = path.read_text()

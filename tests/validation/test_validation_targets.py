@@ -7,10 +7,11 @@ import csv
 import pytest
 from sunsim_testpaths import SHARED
 
-from sunsim.errors import ConfigError
-from sunsim.validation import Stats, check_targets, load_targets, load_tolerances
+from sunsim.analysis import Stats
+from sunsim.analysis.stats import STATISTICS
+from sunsim.core.errors import ConfigError
+from sunsim.validation import check_targets, load_targets, load_tolerances
 from sunsim.validation.config import DEFAULT_TOLERANCES
-from sunsim.validation.stats import STATISTICS
 
 TABLE1 = SHARED / "reference" / "sun-e-table1.csv"
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import h5py
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.io.formats.base import EventSource
 
 READERS = {

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.io.formats.base import DECODE_ERRORS, EventSource, pack
 
 MAGIC = b"#!AER-DAT4.0"

@@ -2,7 +2,7 @@
 
 A reader yields batches of EVENT_DTYPE events (:mod:`sunsim.events.dtype`: x, y [px], t [µs],
 p 1 = ON / 0 = OFF) in file order; this base class re-batches them, checks them against the
-resolution and turns a library's decoding error into a :class:`~sunsim.errors.SunsimError`.
+resolution and turns a library's decoding error into a :class:`~sunsim.core.errors.SunsimError`.
 Timestamps are those stored in the file (sensor or Unix time, not shifted to zero).
 """
 
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.events.dtype import EVENT_DTYPE, as_events
 
 DECODE_ERRORS = (RuntimeError, OSError, ValueError, KeyError, IndexError, EOFError)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.io.formats.base import EventSource, pack
 from sunsim.io.formats.prophesee_raw import header_resolution, read_header
 

@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
+from sunsim.core.version import __version__
 from sunsim.io.atomic import atomic_path
 from sunsim.io.formats import open_events
 from sunsim.io.formats.h5tree import to_jsonable
@@ -31,12 +32,6 @@ WRITERS = {
 """Writer of each export format (``module:function``, imported on first use)."""
 EXTENSIONS = {".npz": "npz", ".aedat4": "aedat4", ".raw": "evt3", ".hdf5": "prophesee-hdf5", ".h5": "sunsim-h5"}
 """Export format implied by the destination's extension when none is given."""
-
-
-def _version() -> str:
-    import sunsim
-
-    return sunsim.__version__
 
 
 def write_sunsim_h5(
@@ -76,7 +71,7 @@ def export(
         raise SunsimError(f"{dst}: export would overwrite its own source")
     module, name = WRITERS[fmt].split(":")
     writer = getattr(importlib.import_module(module), name)
-    provenance = {"sunsim_version": _version(), "source_format": src.format, "source_file": Path(src_path).name}
+    provenance = {"sunsim_version": __version__, "source_format": src.format, "source_file": Path(src_path).name}
     extra: dict[str, Any] = {
         "npz": {"metadata": to_jsonable({**provenance, "source_metadata": src.metadata})},
         "evt3": {"extra_header": provenance},

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.io.formats.base import EventSource, pack
 
 _NAMES = {

@@ -24,7 +24,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.io.formats.base import EventSource, pack, parse_geometry
 from sunsim.io.formats.h5tree import to_jsonable
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from sunsim.errors import SunsimError
+from sunsim.core.errors import SunsimError
 from sunsim.io.formats.base import EventSource, pack, parse_geometry
 
 TIME_LOOP_US = 1 << 24

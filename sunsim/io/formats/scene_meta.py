@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 def scene_metadata(scene: Scene, temperature_c: float | None = None) -> dict[str, Any]:
     """The Sun-E metadata of a scene: bias set and values, temperature [°C], solar intensity
     (solar constants and W/m²), focal length [mm], f-number, pixel pitch [mm], K [px], name, seed."""
-    from sunsim.units import SOLAR_CONSTANT_W_M2
+    from sunsim.core.units import SOLAR_CONSTANT_W_M2
 
     cam = scene.camera
     irr = float(scene.config.sun.irradiance)

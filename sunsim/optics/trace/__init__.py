@@ -23,12 +23,26 @@ is scattered towards the sensor. Modules, in pipeline order:
 """
 
 from sunsim.optics.trace.bands import DEFAULT_BAND_EDGES_NM, Bands
-from sunsim.optics.trace.frame import PathSet, Quality, build_path_set, probe_paths, render_paths
+from sunsim.optics.trace.frame import (
+    PathSet,
+    Quality,
+    build_path_set,
+    probe_paths,
+    render_paths,
+)
 from sunsim.optics.trace.images import PathImage, SensorGrid, compose
 from sunsim.optics.trace.kernel import PackedLens, PathTable, Rays, TraceResult, trace
 from sunsim.optics.trace.ledger import Ledger, energy_ledger
 from sunsim.optics.trace.lens_data import TraceLens
-from sunsim.optics.trace.paths import Mode, Path, bundle_path, direct_path, ghost_path, ghost_paths, scatter_path
+from sunsim.optics.trace.paths import (
+    Mode,
+    Path,
+    bundle_path,
+    direct_path,
+    ghost_path,
+    ghost_paths,
+    scatter_path,
+)
 
 __all__ = [
     "DEFAULT_BAND_EDGES_NM", "Bands", "Ledger", "Mode", "PackedLens", "Path", "PathImage", "PathSet", "PathTable",

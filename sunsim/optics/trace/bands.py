@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sunsim.scene.spectrum import Spectrum
+from sunsim.core.spectrum import Spectrum
 
 DEFAULT_BAND_EDGES_NM: tuple[float, ...] = (400.0, 550.0, 700.0, 1000.0)
 """Default band edges [nm]: the silicon event sensor's useful range in three bands."""

@@ -37,8 +37,16 @@ from sunsim.optics.trace.kernel import PackedLens, PathTable, Rays, trace
 from sunsim.optics.trace.lens_data import TraceLens
 from sunsim.optics.trace.paths import Path, direct_path, ghost_paths
 from sunsim.optics.trace.raster import raster_cells
-from sunsim.optics.trace.sampling import (Lattice, Rect, Strip, camera_to_lens, disk_strips, offset_direction,
-                                          pinhole_coords, sun_rays)
+from sunsim.optics.trace.sampling import (
+    Lattice,
+    Rect,
+    Strip,
+    camera_to_lens,
+    disk_strips,
+    offset_direction,
+    pinhole_coords,
+    sun_rays,
+)
 
 WORKERS = max(1, min(4, os.cpu_count() or 1))
 """Threads that make path images in parallel."""

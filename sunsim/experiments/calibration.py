@@ -1,0 +1,138 @@
+"""Calibration on Sun-E scene 1 only: one scalar, the pixel's low-light floor (the
+photodiode's dark current plus the lab's ambient light at the sensor, as one current
+``dark_current``), fitted to the scene's mean event rate (Table 1: 832.3 kev/s); every other scene
+is then a prediction.
+
+Why this scalar (reasoning and numbers in ``validation/calibration.md``): with the a-priori floor
+(1 fA) the wide, dim stray light (ghost veils and barrel flare, 1e-3..2 W/m², 3 fA..6 pA) is seen
+at its full log contrast; as the Sun sweeps 30° towards the axis and away it brightens and fades
+by ln 20..50, and every pixel of the sensor fires several events: ~2 Mev/s over scene 1, 2.5× the
+paper's mean. How dark the rig is — the sensor's own dark current and the light of the room
+around the sun simulator that reaches the sensor — is not published, and it decides how much of
+that contrast reaches the change detector. The other candidate, the barrel's scatter, moves the
+rate little (+13 % per doubling, measured), and thresholds or saturation are pinned by the data
+sheet and the black sun.
+
+Fit. MER(x) is monotone in the floor x; runs of scene 1 at a few floors give samples
+(x_i, MER_i), a line ln MER = a + b ln x is fitted to them by least squares
+(scipy.optimize.least_squares, relative residuals) and solved for the target. The calibrated
+floor goes into the sensor file; the calibrated scene-1 run checks the fit.
+
+Run: ``python -m sunsim.experiments.calibration [--values 1e-12,1e-11] [--scale 0.25]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+SCENE1_MER_KEV_S = 832.3
+"""Sun-E Table 1, scene 1: mean event rate [kev/s] (the only number calibrated against)."""
+
+
+@dataclass(frozen=True)
+class PowerLawFit:
+    """Result of :func:`fit_power_law`: MER = target · (x / x_fit)^slope near the samples."""
+
+    parameter: str
+    target_kev_s: float
+    samples: list[float]
+    """The sampled parameter values x_i."""
+    rates_kev_s: list[float]
+    """Scene 1's full-sensor MER at each [kev/s]."""
+    slope: float
+    """b = d ln MER / d ln x of the fitted line."""
+    value: float
+    """The calibrated parameter value x_fit."""
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def predicted_kev_s(self, x: float) -> float:
+        """MER of the fitted line at ``x`` [kev/s]."""
+        return self.target_kev_s * (x / self.value) ** self.slope
+
+
+def fit_power_law(xs: list[float], rates_kev_s: list[float], target_kev_s: float = SCENE1_MER_KEV_S,
+                  parameter: str = "dark_current") -> PowerLawFit:
+    """Least-squares line ln MER = a + b ln x through the samples, solved for ``target_kev_s``."""
+    from scipy.optimize import least_squares
+
+    x = np.asarray(xs, dtype=np.float64)
+    r = np.asarray(rates_kev_s, dtype=np.float64)
+    if x.size < 2 or x.size != r.size or np.any(x <= 0) or np.any(r <= 0) or np.unique(x).size < 2:
+        raise ValueError("need at least two distinct positive samples with positive rates")
+    lx, ly = np.log(x), np.log(r)
+    fit = least_squares(lambda p: np.expm1(p[0] + p[1] * lx - ly), x0=[float(ly.mean()), 0.1])
+    a, b = (float(v) for v in fit.x)
+    if abs(b) < 1e-6:
+        raise ValueError(f"the event rate does not depend on the {parameter} over these samples")
+    value = float(np.exp((math.log(target_kev_s) - a) / b))
+    return PowerLawFit(parameter, float(target_kev_s), x.tolist(), r.tolist(), b, value)
+
+
+PARAMETERS = {
+    "dark_current": "the pixel's low-light floor [A] (dark current + ambient light, one current)",
+    "scatter_scale": "factor on the lens file's barrel BSDF",
+}
+"""The scalars :func:`scene1_rate` can vary (``dark_current`` is the calibrated one)."""
+
+
+def scene1_rate(value: float, path: str | Path, resolution_scale: float = 0.25, parameter: str = "dark_current",
+                scene_file: str | Path | None = None) -> float:
+    """Simulate the whole of scene 1 with ``parameter`` = ``value`` (see :data:`PARAMETERS`) into
+    ``path`` (reused if it exists) and return its full-sensor MER [kev/s] (``mean_rate_full_kev_s``)."""
+    from sunsim.analysis import summarize
+    from sunsim.scene.loader import load_scene
+    from sunsim.simulate import simulate
+
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter must be one of {sorted(PARAMETERS)}, got {parameter!r}")
+    path = Path(path)
+    if not path.is_file():
+        scene = load_scene(scene_file or Path(__file__).resolve().parents[2] / "scenes" / "sun-e-01.toml")
+        kw = ({"pixel_overrides": {"dark_current": float(value)}} if parameter == "dark_current"
+              else {"scatter_scale": float(value)})
+        simulate(scene, path, resolution_scale=resolution_scale, annotate_ghosts=False, **kw)
+    return float(summarize(path, benchmarks=False).value("mean_rate_full_kev_s"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m sunsim.experiments.calibration``: run scene 1 at the given values of the
+    parameter (in parallel), fit it and write the result as JSON."""
+    import argparse
+    import json
+    from concurrent.futures import ProcessPoolExecutor
+
+    ap = argparse.ArgumentParser(description="Calibrate one scalar on Sun-E scene 1 (see validation/calibration.md).")
+    ap.add_argument("--parameter", choices=sorted(PARAMETERS), default="dark_current")
+    ap.add_argument("--values", default="1e-12,1e-11", help="comma-separated values to simulate (default 1e-12,1e-11 A)")
+    ap.add_argument("--scale", type=float, default=0.25, help="resolution scale of the runs (default 0.25)")
+    ap.add_argument("--dir", type=Path, default=Path("out/calibration"), help="where the runs go (reused if present)")
+    ap.add_argument("--out", type=Path, default=Path("validation/calibration.json"), help="result JSON")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+    xs = [float(x) for x in args.values.split(",")]
+    args.dir.mkdir(parents=True, exist_ok=True)
+    paths = [args.dir / f"sun-e-01-{args.parameter}-{x:g}.h5" for x in xs]
+    print(f"simulating scene 1 with {args.parameter} = {xs} (resolution scale {args.scale}) into {args.dir} ...", flush=True)
+    try:
+        with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
+            rates = list(pool.map(scene1_rate, xs, paths, [args.scale] * len(xs), [args.parameter] * len(xs)))
+    except KeyboardInterrupt:
+        print("interrupted; finished runs are kept and reused next time")
+        return 130
+    for x, r in zip(xs, rates):
+        print(f"  {args.parameter} = {x:g}: MER {r:.1f} kev/s (full-sensor equivalent)")
+    result = fit_power_law(xs, rates, parameter=args.parameter)
+    args.out.write_text(json.dumps({**result.to_json(), "resolution_scale": args.scale}, indent=1) + "\n")
+    print(f"fitted {args.parameter} = {result.value:.4g} (slope {result.slope:.3f}); wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
