@@ -17,7 +17,11 @@ built-in gzip/lzf and shuffle filters are used)::
     /config           TOML texts of the scene, lens and sensor files (string datasets)
 
 Writing goes to a hidden ``.NAME.partial`` file beside the target, renamed over it on
-:meth:`EventWriter.close`. Events are committed one full HDF5 chunk at a time (each chunk is
+:meth:`EventWriter.close`, under an exclusive lock (``.NAME.lock``, :mod:`sunsim.io.lock`): a
+second writer of the same output is refused before it touches anything. The partial records the
+run's fingerprint (:mod:`sunsim.io.fingerprint`); resuming with a different one is refused. A
+write that fails (full disk, file-size limit, permissions) becomes one SunsimError and removes
+the partial file. Events are committed one full HDF5 chunk at a time (each chunk is
 written once, never rewritten), the file is flushed and the ``committed`` attribute advanced; a
 killed run reopens the partial file with ``resume=True``, truncates to ``committed`` and goes on.
 """
@@ -35,6 +39,7 @@ import numpy as np
 from sunsim.core.errors import SunsimError
 from sunsim.core.version import __version__
 from sunsim.events.dtype import EVENT_DTYPE, as_events
+from sunsim.io.atomic import write_error
 from sunsim.io.formats.h5tree import (
     STR,
     get_table,
@@ -45,6 +50,7 @@ from sunsim.io.formats.h5tree import (
 )
 from sunsim.io.formats.scene_meta import scene_config_texts, scene_metadata
 from sunsim.io.formats.stats import StreamStats
+from sunsim.io.lock import OutputLock, discard_h5
 from sunsim.io.telemetry_csv import UNITS as TELEMETRY_UNITS
 
 __all__ = ["GHOST_UNITS", "EventWriter", "is_sunsim_h5", "iter_chunks", "partial_path", "read_events", "read_metadata",
@@ -83,6 +89,12 @@ class EventWriter:
     ``resume``: reopen an interrupted partial file and continue after its last committed chunk;
     with ``replay=True`` the caller feeds the stream again from its start and the first
     :attr:`resumed_events` events are dropped, with ``replay=False`` it continues right after them.
+    ``fingerprint``: digest of what the run depends on (:func:`sunsim.io.fingerprint.fingerprint`
+    of the scene, lens and sensor texts, options, window, scale, seed, code version), recorded in
+    the file; a resume whose fingerprint differs from the partial's is refused (SunsimError)
+    before anything is changed. Without one, the digest of ``resolution``, ``metadata`` and
+    ``duration_s`` is used (:func:`default_fingerprint`) when ``metadata`` is given.
+    The output is locked while the writer is open (SunsimError if another process holds it).
     Memory use is about two chunks plus the rate/index counters (8 bytes per ms of stream).
     """
 
@@ -97,9 +109,15 @@ class EventWriter:
         chunk_events: int = CHUNK_EVENTS,
         resume: bool = False,
         replay: bool = True,
+        fingerprint: str | None = None,
     ):
         self.path = Path(path)
         self.partial = partial_path(self.path)
+        self._f = None
+        self._ds = None
+        if fingerprint is None and metadata is not None:
+            fingerprint = default_fingerprint(resolution, metadata, duration_s)
+        self.fingerprint = fingerprint
         self.duration_s = duration_s
         self.stats = StreamStats()
         self._buf: list[np.ndarray] = []
@@ -107,21 +125,32 @@ class EventWriter:
         self._skip = 0
         self._last_t = -(2**63)
         self.resumed_events = 0
-        if resume and self.partial.exists():
-            self._reopen(replay)
-        else:
-            self._create(resolution, compression, chunk_events)
-        if metadata:
-            self.set_metadata(metadata)
+        self._lock = OutputLock(self.path).acquire()
+        try:
+            if resume and self.partial.exists():
+                self._reopen(replay)
+            else:
+                self._create(resolution, compression, chunk_events)
+            if metadata:
+                self.set_metadata(metadata)
+        except BaseException:
+            if self._f is not None:
+                self._f.close()
+                self._f = None
+            self._lock.release()
+            raise
 
     # -- opening -----------------------------------------------------------------------------
     def _create(self, resolution: tuple[int, int], compression: str, chunk_events: int) -> None:
         if compression not in ("gzip", "lzf"):
             raise ValueError(f"compression must be 'gzip' or 'lzf', got {compression!r}")
-        self.partial.parent.mkdir(parents=True, exist_ok=True)
         # libver='earliest': a version-0 superblock has no "open for writing" flag, so a file
         # whose writer was killed can be reopened by plain HDF5 without h5clear.
-        f = self._f = h5py.File(self.partial, "w", libver="earliest")
+        try:
+            self.partial.parent.mkdir(parents=True, exist_ok=True)
+            f = self._f = h5py.File(self.partial, "w", libver="earliest")
+        except OSError as exc:
+            raise write_error(self.path, exc) from None
         self.width, self.height = (int(v) for v in resolution)
         f.attrs.update(
             {
@@ -133,6 +162,8 @@ class EventWriter:
             }
         )
         f.attrs.create("sunsim_version", __version__, dtype=STR)
+        if self.fingerprint is not None:
+            f.attrs.create("fingerprint", self.fingerprint, dtype=STR)
         opts = {"compression_opts": 4} if compression == "gzip" else {}
         ds = f.create_dataset(
             "events",
@@ -158,6 +189,15 @@ class EventWriter:
         if f.attrs.get("format") != FORMAT or "events" not in f:
             f.close()
             raise SunsimError(f"cannot resume: {self.partial} is not a sunsim event file")
+        recorded = to_jsonable(f.attrs.get("fingerprint"))
+        if self.fingerprint is not None and recorded != self.fingerprint:
+            f.close()
+            self._f = None
+            why = "records no fingerprint" if recorded is None else "was started by a different run"
+            raise SunsimError(
+                f"cannot resume {self.path}: the partial file {self.partial.name} {why} (the scene, lens, sensor, "
+                "options or sunsim version differ); run again without --resume to start over"
+            )
         ds = self._ds = f["events"]
         self.width, self.height = int(f.attrs["width"]), int(f.attrs["height"])
         self.chunk_events = ds.chunks[0]
@@ -209,7 +249,27 @@ class EventWriter:
             self._buf.append(ev[pos:].copy())
             self._buf_n += ev.size - pos
 
+    def _guarded(self, func: Any, *args: Any) -> Any:
+        """Run a writing step; a failed write gives up the file (see :meth:`_fail`)."""
+        try:
+            return func(*args)
+        except (OSError, RuntimeError) as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: BaseException) -> None:
+        """A write failed: close the file without a further write, delete it, release the lock
+        and raise one SunsimError naming the output."""
+        if self._f is not None:
+            discard_h5(self._f)
+        self._f = self._ds = None
+        self.partial.unlink(missing_ok=True)
+        self._lock.release()
+        raise write_error(self.path, exc) from None
+
     def _commit(self, block: np.ndarray) -> None:
+        self._guarded(self._commit_block, block)
+
+    def _commit_block(self, block: np.ndarray) -> None:
         n0 = self._ds.shape[0]
         self._ds.resize((n0 + block.size,))
         self._ds[n0:] = block
@@ -221,26 +281,30 @@ class EventWriter:
     # -- tables and metadata -----------------------------------------------------------------
     def set_metadata(self, metadata: Mapping[str, Any]) -> None:
         """Store (merge) a metadata tree under ``/metadata`` (see :func:`scene_metadata`)."""
-        put_tree(self._f.require_group("metadata"), metadata)
+        self._guarded(lambda: put_tree(self._f.require_group("metadata"), metadata))
 
     def set_telemetry(self, table: Any, units: Mapping[str, str] | None = None, period_s: float | None = 0.1) -> None:
         """Store the telemetry table (mapping of arrays, dataclass such as
         :class:`sunsim.scene.telemetry.Telemetry`, or structured array); units default to
         :data:`sunsim.io.telemetry_csv.UNITS`; ``period_s``: sample interval [s]."""
-        put_table(self._f.require_group("telemetry"), table, {**TELEMETRY_UNITS, **(units or {})}, period_s=period_s)
+        self._guarded(lambda: put_table(self._f.require_group("telemetry"), table, {**TELEMETRY_UNITS, **(units or {})},
+                                        period_s=period_s))
 
     def set_ghosts(self, table: Any, units: Mapping[str, str] | None = None) -> None:
         """Store ghost annotations, one row per ghost and time (columns and units:
         :data:`GHOST_UNITS`; extra columns need ``units``)."""
-        put_table(self._f.require_group("ghosts"), table, {**GHOST_UNITS, **(units or {})})
+        self._guarded(lambda: put_table(self._f.require_group("ghosts"), table, {**GHOST_UNITS, **(units or {})}))
 
     def set_config(self, **texts: str) -> None:
         """Store config file texts, e.g. ``scene=..., lens=..., sensor=...`` (TOML), under ``/config``."""
-        g = self._f.require_group("config")
-        for name, text in texts.items():
-            if name in g:
-                del g[name]
-            g.create_dataset(name, data=text, dtype=STR)
+        def put() -> None:
+            g = self._f.require_group("config")
+            for name, text in texts.items():
+                if name in g:
+                    del g[name]
+                g.create_dataset(name, data=text, dtype=STR)
+
+        self._guarded(put)
 
     # -- closing -----------------------------------------------------------------------------
     def close(self) -> Path:
@@ -256,6 +320,11 @@ class EventWriter:
         if self._buf_n:
             self._commit(np.concatenate(self._buf))
             self._buf, self._buf_n = [], 0
+        self._guarded(self._finish)
+        self._lock.release()
+        return self.path
+
+    def _finish(self) -> None:
         f = self._f
         origin, period, offsets = self.stats.time_index()
         if "events_index" in f:
@@ -276,6 +345,8 @@ class EventWriter:
             bin_s=bin_s,
         )
         f.attrs["complete"] = True
+        f.flush()
+        self._ds = None
         f.close()
         self._f = None
         fd = os.open(self.partial, os.O_RDONLY)
@@ -284,14 +355,14 @@ class EventWriter:
         finally:
             os.close(fd)
         os.replace(self.partial, self.path)
-        return self.path
 
     def abort(self) -> None:
         """Stop writing and delete the partial file (nothing is written to the target)."""
         if self._f is not None:
-            self._f.close()
-            self._f = None
+            discard_h5(self._f)
+            self._f = self._ds = None
         self.partial.unlink(missing_ok=True)
+        self._lock.release()
 
     def __enter__(self) -> EventWriter:
         return self
@@ -299,9 +370,25 @@ class EventWriter:
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is None:
             self.close()
-        elif self._f is not None:  # keep the committed part for resume=True
-            self._f.close()
+            return
+        if self._f is not None:  # keep the committed part for resume=True
+            try:
+                self._ds = None
+                self._f.close()
+            except (OSError, RuntimeError):
+                discard_h5(self._f)
+                self.partial.unlink(missing_ok=True)
             self._f = None
+        self._lock.release()
+
+
+def default_fingerprint(resolution: tuple[int, int], metadata: Mapping[str, Any], duration_s: float | None) -> str:
+    """The fingerprint of a run known only by its file's resolution [px], metadata tree and
+    duration [s], plus the code version (used when the caller gives none)."""
+    from sunsim.io.fingerprint import fingerprint
+
+    return fingerprint({"resolution": [int(v) for v in resolution], "metadata": to_jsonable(dict(metadata)),
+                        "duration_s": duration_s, "sunsim_version": __version__})
 
 
 def _checked(events: np.ndarray, width: int, height: int) -> np.ndarray:

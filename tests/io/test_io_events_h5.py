@@ -214,7 +214,8 @@ def test_resume_without_replay_and_short_replay(tmp_path):
     w = E.EventWriter(path, chunk_events=32)
     w.write(chunks[0])
     w.write(chunks[1])  # 120 events: 96 committed, 24 buffered
-    w._f.close()  # simulate a crash: nothing after the last commit survives
+    w._f.close()  # simulate a crash: nothing after the last commit survives, the lock goes
+    w._lock.release()
     w2 = E.EventWriter(path, chunk_events=32, resume=True, replay=False)
     assert w2.resumed_events == 96
     w2.write(np.concatenate(chunks)[96:])
@@ -226,6 +227,7 @@ def test_resume_without_replay_and_short_replay(tmp_path):
     w4 = E.EventWriter(path, chunk_events=32)
     w4.write(np.concatenate(chunks))
     w4._f.close()
+    w4._lock.release()
     w5 = E.EventWriter(path, chunk_events=32, resume=True)  # replay that stops short of the commit point
     w5.write(chunks[0])
     with pytest.raises(ValueError, match="before the committed point"):
