@@ -15,11 +15,16 @@ Targets (``validation/sun-e-targets.toml``, from Table 1 and §3 of the paper):
 - ``[[ratio]]``: a statistic's ratio between groups of scenes (means over each group) against
   the same ratio of a Table 1 column, within ``rel``;
 - ``[[order]]``: a statistic lower in one scene than in another.
+
+The per-scene targets are rows of one table (``_SCENE_RULES``: a Table 1 value within a
+tolerance, or bounds on measured statistics against the thresholds) read by one loop; a new
+phenomenon is a new row.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import operator
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -138,163 +143,158 @@ def _missing(target: str, scene: int | None, stat: str, expected: float | None, 
     return TargetResult(target, scene, stat, expected, None, None, None, why, cond)
 
 
+_OPS: dict[str, Callable[[float, float], bool]] = {"≤": operator.le, "≥": operator.ge, "<": operator.lt}
+
+
+@dataclass(frozen=True)
+class _Table1:
+    """``statistic`` within ± the :class:`Thresholds` field ``rel`` of the Table 1 ``column``."""
+
+    target: str  # name, str.format with {id}
+    statistic: str
+    column: str
+    rel: str
+    when: str = ""
+
+    @property
+    def unmeasured(self) -> str:
+        return f"{self.statistic} not measured"
+
+    def expected(self, sc: SceneTarget, th: Thresholds) -> float:
+        return getattr(sc, self.column)
+
+    def condition(self, sc: SceneTarget, th: Thresholds) -> str:
+        return f"{self.expected(sc, th):g} ± {getattr(th, self.rel) * 100:g}%"
+
+    def judge(self, v: float | None, st: Stats, sc: SceneTarget, th: Thresholds) -> tuple[bool, str]:
+        return abs(v / self.expected(sc, th) - 1) <= getattr(th, self.rel), "Table 1"
+
+
+@dataclass(frozen=True)
+class _Bound:
+    """``statistic`` ``op`` the :class:`Thresholds` field ``threshold``, written ``label op value unit``."""
+
+    statistic: str
+    op: str
+    threshold: str
+    label: str
+    unit: str = ""
+
+    def holds(self, v: float | None, th: Thresholds) -> bool:
+        return v is not None and _OPS[self.op](v, getattr(th, self.threshold))
+
+    def text(self, th: Thresholds) -> str:
+        return f"{self.label} {self.op} {getattr(th, self.threshold):g}{self.unit}"
+
+
+@dataclass(frozen=True)
+class _Phenomenon:
+    """Every bound holds; the first names the reported statistic and its threshold the expected value."""
+
+    target: str  # name, str.format with {id}
+    bounds: tuple[_Bound, ...]
+    note: str  # str.format with {aux} (the second bound's statistic) and {figure} (the scene's figure)
+    unmeasured: str  # why the target is not checkable without the first statistic ("" with or_absent)
+    when: str = ""
+    note_unmeasured: str = ""  # the note when a statistic it reads is not measured
+    or_absent: str = ""  # the first statistic may be absent, and then passes: how the condition says so
+
+    @property
+    def statistic(self) -> str:
+        return self.bounds[0].statistic
+
+    def expected(self, sc: SceneTarget, th: Thresholds) -> float:
+        return getattr(th, self.bounds[0].threshold)
+
+    def condition(self, sc: SceneTarget, th: Thresholds) -> str:
+        text = ", ".join(b.text(th) for b in self.bounds)
+        return f"{text} or {self.or_absent}" if self.or_absent else text
+
+    def judge(self, v: float | None, st: Stats, sc: SceneTarget, th: Thresholds) -> tuple[bool, str]:
+        values = [v, *(st.value(b.statistic) for b in self.bounds[1:])]
+        ok = (v is None and bool(self.or_absent)) or all(b.holds(x, th) for b, x in zip(self.bounds, values))
+        if self.note_unmeasured and None in values:
+            return ok, self.note_unmeasured
+        aux = values[1] if len(values) > 1 else None
+        return ok, self.note.format(aux=aux, figure=sc.figure or "highlighted scene")
+
+
+_SCENE_RULES: tuple[_Table1 | _Phenomenon, ...] = (
+    _Table1(
+        target="mer.scene{id}", statistic="mean_rate_full_kev_s", column="mean_event_rate_kev_s", rel="mean_rate_rel"
+    ),
+    _Table1(target="duration.scene{id}", statistic="duration_s", column="duration_s", rel="duration_rel"),
+    _Phenomenon(
+        target="black_sun.scene{id}",
+        bounds=(
+            _Bound("black_sun_contrast", "≤", "black_sun_max_contrast", "contrast"),
+            _Bound("black_sun_radius_px", "≥", "black_sun_min_radius_px", "r_b", " px"),
+        ),
+        note="§3, Fig. 4; black-sun radius {aux:.1f} px",
+        note_unmeasured="§3, Fig. 4; no black-sun radius",
+        unmeasured="no radial profile (no centroid)",
+    ),
+    _Phenomenon(
+        target="ghosts.scene{id}",
+        when="ghosts",
+        bounds=(_Bound("ghost_contrast", "≥", "ghost_min_contrast", "ghost contrast"),),
+        note="Table 1: ghosts ✓",
+        unmeasured="ghosts expected but no ghost annotations measured",
+    ),
+    _Phenomenon(
+        target="ghosts.scene{id}",
+        when="not ghosts",
+        bounds=(_Bound("ghost_contrast", "<", "ghost_min_contrast", "ghost contrast"),),
+        note="Table 1: no ghosts",
+        note_unmeasured="Table 1: no ghosts; no ghost annotations",
+        unmeasured="",
+        or_absent="none annotated",
+    ),
+    _Phenomenon(
+        target="flares.scene{id}",
+        when="flares",
+        bounds=(
+            _Bound("flare_window_fraction", "≥", "flare_min_window_fraction", "windows"),
+            _Bound("flare_bipolar_fraction", "≥", "flare_min_bipolar_fraction", "bipolar"),
+        ),
+        note="Table 1: flares ✓; bipolar fraction {aux:.2f}",
+        note_unmeasured="Table 1: flares ✓; bipolar fraction nan",
+        unmeasured="flares not measured",
+    ),
+    _Phenomenon(
+        target="flares.scene{id}.highlight",
+        when="flare_highlight",
+        bounds=(_Bound("flare_bipolar_fraction", "≥", "flare_highlight_min_bipolar_fraction", "bipolar"),),
+        note="{figure}",
+        unmeasured="flares not measured",
+    ),
+)
+"""The per-scene targets, in the order they are reported."""
+
+
+def _applies(when: str, sc: SceneTarget) -> bool:
+    """Whether a rule's ``when`` ("": every scene, "<flag>" or "not <flag>" of SceneTarget) holds."""
+    if not when:
+        return True
+    return bool(getattr(sc, when.removeprefix("not "))) != when.startswith("not ")
+
+
 def _scene_targets(sc: SceneTarget, st: Stats | None, th: Thresholds) -> list[TargetResult]:
-    i = sc.id
+    """The rules that apply to scene ``sc`` checked on its statistics ``st`` (None: not given)."""
     out: list[TargetResult] = []
-    why = f"scene {i} not given"
-    # mean event rate and duration against Table 1
-    for key, stat, expected, rel in (
-        ("mer", "mean_rate_full_kev_s", sc.mean_event_rate_kev_s, th.mean_rate_rel),
-        ("duration", "duration_s", sc.duration_s, th.duration_rel),
-    ):
-        cond = f"{expected:g} ± {rel * 100:g}%"
-        v = None if st is None else st.value(stat)
-        if v is None:
-            out.append(
-                _missing(f"{key}.scene{i}", i, stat, expected, cond, why if st is None else f"{stat} not measured")
-            )
+    for rule in _SCENE_RULES:
+        if not _applies(rule.when, sc):
             continue
-        r = v / expected
-        out.append(TargetResult(f"{key}.scene{i}", i, stat, expected, v, r, abs(r - 1) <= rel, "Table 1", cond))
-    # black sun in every scene
-    c = None if st is None else st.value("black_sun_contrast")
-    rb = None if st is None else st.value("black_sun_radius_px")
-    cond = f"contrast ≤ {th.black_sun_max_contrast:g}, r_b ≥ {th.black_sun_min_radius_px:g} px"
-    if c is None:
-        out.append(
-            _missing(
-                f"black_sun.scene{i}",
-                i,
-                "black_sun_contrast",
-                th.black_sun_max_contrast,
-                cond,
-                why if st is None else "no radial profile (no centroid)",
-            )
-        )
-    else:
-        ok = c <= th.black_sun_max_contrast and rb is not None and rb >= th.black_sun_min_radius_px
-        note = f"black-sun radius {rb:.1f} px" if rb is not None else "no black-sun radius"
-        out.append(
-            TargetResult(
-                f"black_sun.scene{i}",
-                i,
-                "black_sun_contrast",
-                th.black_sun_max_contrast,
-                c,
-                c / th.black_sun_max_contrast,
-                ok,
-                f"§3, Fig. 4; {note}",
-                cond,
-            )
-        )
-    # ghosts exactly where Table 1 has them
-    g = None if st is None else st.value("ghost_contrast")
-    if sc.ghosts:
-        cond = f"ghost contrast ≥ {th.ghost_min_contrast:g}"
-        if g is None:
-            out.append(
-                _missing(
-                    f"ghosts.scene{i}",
-                    i,
-                    "ghost_contrast",
-                    th.ghost_min_contrast,
-                    cond,
-                    why if st is None else "ghosts expected but no ghost annotations measured",
-                )
-            )
-        else:
-            out.append(
-                TargetResult(
-                    f"ghosts.scene{i}",
-                    i,
-                    "ghost_contrast",
-                    th.ghost_min_contrast,
-                    g,
-                    g / th.ghost_min_contrast,
-                    g >= th.ghost_min_contrast,
-                    "Table 1: ghosts ✓",
-                    cond,
-                )
-            )
-    else:
-        cond = f"ghost contrast < {th.ghost_min_contrast:g} or none annotated"
-        if st is None:
-            out.append(_missing(f"ghosts.scene{i}", i, "ghost_contrast", th.ghost_min_contrast, cond, why))
-        else:
-            ok = g is None or g < th.ghost_min_contrast
-            note = "Table 1: no ghosts" + ("; no ghost annotations" if g is None else "")
-            out.append(
-                TargetResult(
-                    f"ghosts.scene{i}",
-                    i,
-                    "ghost_contrast",
-                    th.ghost_min_contrast,
-                    g,
-                    None if g is None else g / th.ghost_min_contrast,
-                    ok,
-                    note,
-                    cond,
-                )
-            )
-    # flares in every scene, ± regions
-    f = None if st is None else st.value("flare_window_fraction")
-    b = None if st is None else st.value("flare_bipolar_fraction")
-    cond = f"windows ≥ {th.flare_min_window_fraction:g}, bipolar ≥ {th.flare_min_bipolar_fraction:g}"
-    if sc.flares:
-        if f is None:
-            out.append(
-                _missing(
-                    f"flares.scene{i}",
-                    i,
-                    "flare_window_fraction",
-                    th.flare_min_window_fraction,
-                    cond,
-                    why if st is None else "flares not measured",
-                )
-            )
-        else:
-            ok = f >= th.flare_min_window_fraction and b is not None and b >= th.flare_min_bipolar_fraction
-            out.append(
-                TargetResult(
-                    f"flares.scene{i}",
-                    i,
-                    "flare_window_fraction",
-                    th.flare_min_window_fraction,
-                    f,
-                    f / th.flare_min_window_fraction if th.flare_min_window_fraction else None,
-                    ok,
-                    f"Table 1: flares ✓; bipolar fraction {b if b is not None else float('nan'):.2f}",
-                    cond,
-                )
-            )
-    if sc.flare_highlight:
-        cond = f"bipolar ≥ {th.flare_highlight_min_bipolar_fraction:g}"
-        t = th.flare_highlight_min_bipolar_fraction
-        if b is None:
-            out.append(
-                _missing(
-                    f"flares.scene{i}.highlight",
-                    i,
-                    "flare_bipolar_fraction",
-                    t,
-                    cond,
-                    why if st is None else "flares not measured",
-                )
-            )
-        else:
-            out.append(
-                TargetResult(
-                    f"flares.scene{i}.highlight",
-                    i,
-                    "flare_bipolar_fraction",
-                    t,
-                    b,
-                    b / t if t else None,
-                    b >= t,
-                    sc.figure or "highlighted scene",
-                    cond,
-                )
-            )
+        name, stat = rule.target.format(id=sc.id), rule.statistic
+        expected, cond = rule.expected(sc, th), rule.condition(sc, th)
+        v = None if st is None else st.value(stat)
+        if st is None or (v is None and rule.unmeasured):
+            why = f"scene {sc.id} not given" if st is None else rule.unmeasured
+            out.append(_missing(name, sc.id, stat, expected, cond, why))
+            continue
+        ok, note = rule.judge(v, st, sc, th)
+        ratio = None if v is None or not expected else v / expected
+        out.append(TargetResult(name, sc.id, stat, expected, v, ratio, ok, note, cond))
     return out
 
 
