@@ -153,15 +153,13 @@ def bench_accuracy(scene, renderer) -> None:
         r = np.abs(f[1:-1] - 0.5 * (f[:-2] + f[2:]))[:, smooth] / m[smooth]
         record(f"flicker, {key} (0.001 deg steps, smooth lit pixels)", f"max {r.max():.1e}, median {np.median(r):.1e}")
     for spacing in (0.25, 0.5):
-        renderer.keyframe_spacing_deg = spacing
-        renderer.__dict__.pop("keyframe_times", None)
-        renderer._cache.clear()
-        times = renderer.keyframe_times
+        spaced = renderer.variant(keyframe_spacing_deg=spacing)
+        times = spaced.keyframe_times
         errs = {"direct": [], "ghosts": [], "irradiance": []}
         for t in (27.3, 29.1, 31.2):
             k = int(np.searchsorted(times, t)) - 1
             tm = 0.5 * (times[k] + times[k + 1])
-            moved = renderer.irradiance_at(tm)
+            moved = spaced.irradiance_at(tm)
             exact = renderer.render(renderer.rig.sun_vector(tm), float(renderer.rig.irradiance(tm)))
             for key in errs:
                 a, b = getattr(moved, key).astype(np.float64), getattr(exact, key).astype(np.float64)
@@ -169,9 +167,6 @@ def bench_accuracy(scene, renderer) -> None:
                     errs[key].append(np.abs(a - b).sum() / b.sum())
         record(f"interpolation error, keyframes {spacing} deg apart (halfway, L1)",
                ", ".join(f"{k} {max(v):.4f}" for k, v in errs.items() if v))
-    renderer.keyframe_spacing_deg = 0.25
-    renderer.__dict__.pop("keyframe_times", None)
-    renderer._cache.clear()
 
 
 def bench_scene(scene_path: Path, spacing: float, frame_rate: float, limit_s: float | None) -> None:
@@ -220,7 +215,8 @@ def make_figures(out_dir: Path) -> None:
     """The docs/figures/optics-*.png pictures."""
     import sunsim
     from sunsim.optics import mitsuba_scene
-    from sunsim.optics.render import Renderer, save_png
+    from sunsim.io.irradiance_files import save_png
+    from sunsim.optics.render import Renderer
 
     out_dir.mkdir(parents=True, exist_ok=True)
     s4 = sunsim.load_scene(REPO / "scenes" / "sun-e-04.toml")

@@ -1,6 +1,6 @@
 """Whole-pipeline throughput (scene → optics → pixel model → HDF5) on a short window of scene 1.
 
-Runs :func:`sunsim.simulate` at full IMX636 resolution (1280×720) over a window around the Sun's
+Runs :func:`sunsim.pipeline.simulate` at full IMX636 resolution (1280×720) over a window around the Sun's
 centre crossing (scene 1: t ≈ 30 s; default ``--start 29 --duration 0.1``) and reports wall
 time, peak RSS, events/s and the ratio to real time, with a per-stage breakdown: optics
 (renderer calls), pixel model (steps, rejected proposals, fraction of pixels updated and of
@@ -43,7 +43,7 @@ def _peak_rss_mib() -> float:
 
 def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dict:
     from sunsim.io.events_h5 import read_events
-    from sunsim.simulate import simulate
+    from sunsim.pipeline import RunOptions, simulate
 
     path = out_dir / f"{label}.h5"
     if path.exists():
@@ -60,7 +60,7 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
     kw["policy"] = {"frames": FrameSteps(frame_dlog=args.frame_dlog), "adaptive": StepPolicy()}[name]
     t0 = time.perf_counter()
     s = simulate(scene, path, start=args.start, duration=args.duration, resolution_scale=args.scale,
-                 progress=progress, annotate_ghosts=False, **kw)
+                 options=RunOptions(annotate_ghosts=False, **kw), progress=progress)
     wall = time.perf_counter() - t0
     bar.remove_task(task)
     peak = _peak_rss_mib()  # before any events are read back for --compare

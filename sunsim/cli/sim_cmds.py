@@ -22,7 +22,8 @@ def render(
 ) -> None:
     """Render the sensor irradiance [W/m²] of a scene at one time: direct image, every ghost, flare."""
     from sunsim.core.errors import SunsimError
-    from sunsim.optics.render import Renderer, save_npz, save_png
+    from sunsim.io.irradiance_files import save_npz, save_png
+    from sunsim.optics.render import Renderer
     from sunsim.scene import load_scene
 
     sc = load_scene(scene)
@@ -51,7 +52,7 @@ def run_simulation(scene, output: Path, start: float, duration: float | None, sc
         TimeRemainingColumn,
     )
 
-    from sunsim.simulate import simulate
+    from sunsim.pipeline import simulate
 
     end = scene.duration if duration is None else min(scene.duration, start + duration)
     with Progress(

@@ -17,7 +17,7 @@ fired), capped by timing_tolerance while anything changes and by ``growth`` · d
 changing and no pixel able to fire, dt grows up to dt_max (noise events are scheduled exactly and
 need no small steps).
 
-Frame policy (:class:`FrameSteps`, the default of :func:`sunsim.simulate`). The irradiance is
+Frame policy (:class:`FrameSteps`, the default of :func:`sunsim.pipeline.simulate`). The irradiance is
 evaluated at frames only (≈ 1 ms apart while the sun moves, up to ``dt_max`` while the input only
 drifts); every pixel that needs it is advanced in its own substeps (``max_dlog`` per substep,
 ``timing_tolerance`` long while it may fire), its input a linear ramp in ln I between frames, so
@@ -37,7 +37,7 @@ for smooth motion), which shifts a crossing by ε/|ds/dt|. Hence
 
     |t_event − t_true| < timing_tolerance + ε/|ds/dt| (+ the 1 µs timestamp quantum),
 
-With a static tolerance δ (relative input change; ``sunsim.simulate`` uses 0.01 × threshold)
+With a static tolerance δ (relative input change; ``sunsim.pipeline.simulate`` uses 0.01 × threshold)
 the held input lags the true one by ≤ δ in ln units, so the signal by ≤ 2δ, adding
 2δ/|ds/dt| (≈ 2δ/C of the pixel's event interval: 2 % for δ = 0.01 C); entering or leaving
 saturation is never deferred. The bound is then < timing_tolerance + 40 µs on the sun's rim
@@ -91,7 +91,7 @@ class StepPolicy:
 
 @dataclass(frozen=True)
 class FrameSteps(StepPolicy):
-    """Frame-to-frame steps with per-pixel substeps (the policy :func:`sunsim.simulate` uses).
+    """Frame-to-frame steps with per-pixel substeps (the policy :func:`sunsim.pipeline.simulate` uses).
 
     The irradiance is evaluated only at frame times; between two frames each pixel's input
     ramps linearly in ln I, and a pixel is advanced in substeps of at most ``max_dlog`` change
@@ -114,6 +114,35 @@ class FrameSteps(StepPolicy):
         super().__post_init__()
         if not (0 <= self.slow_dlog < self.frame_dlog and self.dt_min <= self.frame_interval <= self.dt_max):
             raise ValueError("need 0 <= slow_dlog < frame_dlog and dt_min <= frame_interval <= dt_max")
+
+
+@dataclass(frozen=True)
+class FrameTimes(FrameSteps):
+    """Steps exactly at given frame times [s] with :class:`FrameSteps`' per-pixel substeps
+    (frames given by the user: :func:`sunsim.pipeline.frames.events_from_frames`).
+
+    The irradiance is evaluated at each frame time (and at chunk boundaries that fall between
+    two frames); nothing is rejected, since no finer input exists: between two frames each
+    pixel's input is the linear ramp in ln I of :class:`FrameSteps`, advanced in substeps of
+    at most ``max_dlog`` and, while it changes or may fire, ``timing_tolerance``. Fed the frames
+    a :class:`FrameSteps` run evaluated at the times it accepted, it repeats that run's steps.
+    """
+
+    times: np.ndarray = field(default_factory=lambda: np.zeros(0), compare=False, repr=False)
+    """Frame times [s], strictly increasing."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        times = np.array(self.times, dtype=np.float64).reshape(-1)
+        if times.size and not (np.isfinite(times).all() and (np.diff(times) > 0).all()):
+            raise ValueError("frame times must be finite and strictly increasing")
+        times.setflags(write=False)
+        object.__setattr__(self, "times", times)
+
+    def next_time(self, t: float) -> float:
+        """The first frame time after ``t`` [s] (inf after the last frame)."""
+        k = int(np.searchsorted(self.times, t, side="right"))
+        return float(self.times[k]) if k < self.times.size else math.inf
 
 
 @dataclass(frozen=True)
@@ -204,6 +233,11 @@ class EventSimulator:
         """Build from a loaded sensor file and one of its bias sets (name or :class:`BiasSet`)."""
         return cls(irradiance, pixel_params(sensor, bias), t_end, **kw)
 
+    @property
+    def n_chunks(self) -> int:
+        """Number of chunks :meth:`run` yields (the last may be shorter than ``chunk``)."""
+        return max(1, math.ceil((self.t_end - self.t_start) / self.chunk - 1e-9))
+
     # -------------------------------------------------------------------------------------
     def run(self) -> Iterator[np.ndarray]:
         """Simulate; yield one time-sorted EVENT_DTYPE array per chunk (possibly empty)."""
@@ -211,7 +245,7 @@ class EventSimulator:
         arr.reset(self._frame(self.t_start), self.t_start)
         t = self.t_start
         dt = pol.dt if isinstance(pol, FixedSteps) else pol.dt_first
-        n_chunks = max(1, math.ceil((self.t_end - self.t_start) / self.chunk - 1e-9))
+        n_chunks = self.n_chunks
         for c in range(n_chunks):
             t_chunk_end = min(self.t_end, self.t_start + (c + 1) * self.chunk)
             parts = []
@@ -248,6 +282,8 @@ class EventSimulator:
     def _propose(self, t: float, dt: float, t_limit: float) -> tuple[float, np.ndarray, float]:
         """Choose and check the next step end: (t1, irradiance at t1, max |Δ ln I|)."""
         pol, arr = self.policy, self.pixels
+        if isinstance(pol, FrameTimes):
+            return self._propose_frame_time(t, t_limit)
         fixed = isinstance(pol, FixedSteps)
         frames = isinstance(pol, FrameSteps)
         max_dlog = pol.frame_dlog if frames else pol.max_dlog
@@ -277,6 +313,17 @@ class EventSimulator:
             self.stats.rejected += 1
             shrink = pol.safety * max_dlog / dlog if too_big else 1.0
             dt = max(pol.dt_min, min(step * min(0.5, shrink), longest if too_long else step))
+
+    def _propose_frame_time(self, t: float, t_limit: float) -> tuple[float, np.ndarray, float]:
+        """The next step of :class:`FrameTimes`: to the next frame time, or to ``t_limit`` (the
+        chunk boundary; the sliver rule of :meth:`_propose` applies); never rejected."""
+        pol, arr = self.policy, self.pixels
+        t1 = min(pol.next_time(t), t_limit)
+        if t_limit - t1 < pol.dt_min:
+            t1 = t_limit
+        e1 = self._frame(t1)
+        arr.static_tolerance = 0.0 if t1 >= self.t_end else self.static_tolerance
+        return t1, e1, math.log1p(arr.check(e1))
 
     def _next_dt(self, step: float, dlog: float, ds_fire: float, n_signal: int) -> float:
         pol = self.policy

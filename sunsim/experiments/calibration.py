@@ -88,7 +88,7 @@ def scene1_rate(value: float, path: str | Path, resolution_scale: float = 0.25, 
     ``path`` (reused if it exists) and return its full-sensor MER [kev/s] (``mean_rate_full_kev_s``)."""
     from sunsim.analysis import summarize
     from sunsim.scene.loader import load_scene
-    from sunsim.simulate import simulate
+    from sunsim.pipeline import RunOptions, simulate
 
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter must be one of {sorted(PARAMETERS)}, got {parameter!r}")
@@ -96,8 +96,8 @@ def scene1_rate(value: float, path: str | Path, resolution_scale: float = 0.25, 
     if not path.is_file():
         scene = load_scene(scene_file or Path(__file__).resolve().parents[2] / "scenes" / "sun-e-01.toml")
         kw = ({"pixel_overrides": {"dark_current": float(value)}} if parameter == "dark_current"
-              else {"scatter_scale": float(value)})
-        simulate(scene, path, resolution_scale=resolution_scale, annotate_ghosts=False, **kw)
+              else {"source_params": {"scatter_scale": float(value)}})
+        simulate(scene, path, resolution_scale=resolution_scale, options=RunOptions(annotate_ghosts=False, **kw))
     return float(summarize(path, benchmarks=False).value("mean_rate_full_kev_s"))
 
 

@@ -2,7 +2,7 @@
 
 Layout of a sweep's output directory::
 
-    OUTDIR/points/<key>.h5     the point's events (written atomically by :func:`sunsim.simulate`)
+    OUTDIR/points/<key>.h5     the point's events (written atomically by :func:`sunsim.pipeline.simulate`)
     OUTDIR/points/<key>.json   the point's row; its presence (with a matching fingerprint and the
                                .h5 next to it) marks the point complete, so a rerun skips it
     OUTDIR/points/<key>.started  the fingerprint of a point in progress: an interrupted point's
@@ -83,7 +83,7 @@ def run_point(task: PointTask) -> Row:
     from sunsim.analysis.summary import summarize
     from sunsim.io.atomic import atomic_path
     from sunsim.io.events_h5 import partial_path
-    from sunsim.simulate import simulate
+    from sunsim.pipeline import simulate
 
     p = task.point
     t0 = time.perf_counter()

@@ -3,7 +3,8 @@
 A v2e user turns an ideal video of the Sun into events: a sharp (or slightly blurred) bright
 disk, no lens ghosts, no stray light, and a pixel whose log response keeps following the light
 however bright it gets. :func:`simulate_v2e_style` builds that toy from the *same* scene, sun
-path and beam irradiance as :func:`sunsim.simulate.simulate`, so that a comparison isolates what
+path and beam irradiance as :func:`sunsim.pipeline.simulate` (it is that function with the
+``v2e-style`` irradiance source of :mod:`sunsim.pipeline.sources`), so that a comparison isolates what
 the full model adds. Exactly what changes:
 
 Switched off
@@ -47,101 +48,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
 
-from sunsim.core.errors import SunsimError
 from sunsim.scene.loader import Scene
-from sunsim.simulate import Progress, SimulationSummary, simulate
-
-NO_SATURATION_A = 1.0
-"""Saturation current [A] of the v2e-style pixel: far above any photocurrent (no saturation)."""
-
-MODE = "v2e-style"
-"""``metadata/mode`` of a v2e-style file."""
-
-SWITCHED_OFF = ("ghosts", "barrel scatter (flare)", "pixel saturation (black sun)")
-"""What :func:`simulate_v2e_style` removes from the full model."""
+from sunsim.pipeline import Progress, RunOptions, SimulationSummary, simulate
+from sunsim.pipeline.sources import V2E_STYLE_MODE as MODE
 
 KEY_STATISTICS = ("black_sun_contrast", "black_sun_radius_px", "ghost_event_fraction", "ghost_contrast",
                   "flare_event_fraction", "flare_window_fraction", "mean_rate_kev_s", "sun_event_fraction")
 """Statistics the summary always lists (plus every ``bench_*`` metric and every failing statistic)."""
-
-
-class _PinholeSun:
-    """Ideal pinhole image of the sun disk, Gaussian-blurred, on a preview grid (see module doc)."""
-
-    def __init__(self, renderer: Any, sigma_grid_px: float, transmission: float):
-        scene = renderer.scene
-        self.renderer, self.camera, self.grid = renderer, scene.camera, renderer.grid
-        self.scale = self.grid.width / self.camera.width
-        self.radius = self.camera.focal_px * self.scale * math.tan(renderer.alpha_rad)
-        """Disk radius on the grid [px]."""
-        pupil_r_mm = 0.5 * self.camera.focal_length_mm / renderer.f_number
-        r_mm = self.radius * self.grid.pitch_mm
-        self.level = transmission * (pupil_r_mm / r_mm) ** 2
-        """Disk irradiance per beam irradiance and cos θ (dimensionless)."""
-        self.sigma = float(sigma_grid_px)
-        half = int(math.ceil(4 * self.sigma)) if self.sigma > 0 else 0
-        k = np.exp(-0.5 * (np.arange(-half, half + 1) / max(self.sigma, 1e-12)) ** 2)
-        self.kernel = k / k.sum()
-        self.pad = half + 2
-
-    def image(self, sun: NDArray[np.float64], beam_w_m2: float) -> NDArray[np.float32]:
-        """Sensor irradiance [W/m²] for a camera-frame sun vector and beam irradiance [W/m²]."""
-        g = self.grid
-        out = np.zeros((g.height, g.width), dtype=np.float32)
-        sun = np.asarray(sun, dtype=np.float64) / np.linalg.norm(sun)
-        if sun[2] <= 0:
-            return out
-        x, y = self.camera.project(sun)
-        xc, yc = (float(x) + 0.5) * self.scale - 0.5, (float(y) + 0.5) * self.scale - 0.5
-        reach = self.radius + self.pad
-        x0, x1 = max(0, math.floor(xc - reach)), min(g.width, math.ceil(xc + reach) + 1)
-        y0, y1 = max(0, math.floor(yc - reach)), min(g.height, math.ceil(yc + reach) + 1)
-        if x0 >= x1 or y0 >= y1:
-            return out
-        # work on a window padded by the kernel so that the blur near the sensor edge is right
-        h = self.kernel.size // 2
-        xs = np.arange(x0 - h, x1 + h, dtype=np.float64)
-        ys = np.arange(y0 - h, y1 + h, dtype=np.float64)
-        d = np.hypot(xs[None, :] - xc, ys[:, None] - yc)
-        disk = np.clip(self.radius - d + 0.5, 0.0, 1.0)  # linear coverage ramp: continuous in (xc, yc)
-        if h:
-            disk = np.apply_along_axis(np.convolve, 1, disk, self.kernel, mode="same")
-            disk = np.apply_along_axis(np.convolve, 0, disk, self.kernel, mode="same")
-            disk = disk[h:-h, h:-h]
-        out[y0:y1, x0:x1] = disk * (self.level * beam_w_m2 * sun[2])
-        return out
-
-    def __call__(self, t: float) -> NDArray[np.float32]:
-        rig = self.renderer.rig
-        return self.image(np.asarray(rig.sun_vector(float(t)), dtype=np.float64), float(rig.irradiance(float(t))))
-
-
-class _DirectOnly:
-    """The renderer's direct path alone at scene time t [s] → (H, W) float32 irradiance [W/m²]."""
-
-    def __init__(self, renderer: Any):
-        self.renderer = renderer
-
-    def __call__(self, t: float) -> NDArray[np.float32]:
-        from sunsim.optics.trace.images import compose
-
-        placed = [p for p in self.renderer.placed_at(float(t)) if p[0].kind == "direct"]
-        return compose([p[0] for p in placed], self.renderer.grid, [p[1] for p in placed], [p[2] for p in placed])
-
-
-def direct_transmission(renderer: Any, t: float) -> float:
-    """Fraction τ of the beam power entering the pupil that the direct path puts on the grid at
-    scene time ``t`` [s] (dimensionless; flux of ``direct`` / (E_beam · cos θ · π (D/2)²))."""
-    res = renderer.irradiance_at(float(t))
-    g = renderer.grid
-    flux = float(np.sum(res.direct, dtype=np.float64)) * (g.pitch_mm * 1e-3) ** 2  # W
-    pupil_r_m = 0.5e-3 * renderer.scene.camera.focal_length_mm / renderer.f_number
-    sun = res.sun_vector / np.linalg.norm(res.sun_vector)
-    entering = res.irradiance_w_m2 * max(float(sun[2]), 0.0) * math.pi * pupil_r_m**2
-    return flux / entering if entering > 0 else 0.0
 
 
 def simulate_v2e_style(
@@ -157,31 +71,16 @@ def simulate_v2e_style(
     backend: str = "auto",
 ) -> SimulationSummary:
     """Simulate the v2e-style toy of ``scene`` into ``path`` (same HDF5 layout as
-    :func:`sunsim.simulate.simulate`, ``metadata/mode = "v2e-style"``).
+    :func:`sunsim.pipeline.simulate`, ``metadata/mode = "v2e-style"``).
 
     ``start``, ``duration`` [s] (default: to the end of the scene); ``resolution_scale`` as in
     ``simulate``; ``psf_sigma_px``: None = the renderer's direct path, else a pinhole disk blurred
     by a Gaussian of this σ [IMX636 px] (module docstring); ``progress(simulated s, events)``.
     """
-    if psf_sigma_px is not None and not psf_sigma_px >= 0:
-        raise SunsimError(f"psf_sigma_px must be >= 0 px, got {psf_sigma_px}")
-    if psf_sigma_px is None:
-        optics = "renderer direct path only (no ghosts, no scatter)"
-    else:
-        optics = f"pinhole disk R = f tan(alpha_sun), Gaussian PSF sigma = {psf_sigma_px:g} px (no ghosts, no scatter)"
-
-    def irradiance_of(renderer: Any) -> Any:
-        if psf_sigma_px is None:
-            return _DirectOnly(renderer)
-        s = renderer.grid.width / scene.camera.width
-        return _PinholeSun(renderer, psf_sigma_px * s, direct_transmission(renderer, start))
-
-    info = {"optics": optics, "switched_off": list(SWITCHED_OFF), "saturation_current_a": NO_SATURATION_A,
-            "psf_sigma_px": -1.0 if psf_sigma_px is None else float(psf_sigma_px)}
+    options = RunOptions(source="v2e-style", source_params={"psf_sigma_px": psf_sigma_px},
+                         hot_pixel_filter=hot_pixel_filter, backend=backend)
     return simulate(scene, path, start=start, duration=duration, resolution_scale=resolution_scale,
-                    progress=progress, backend=backend, hot_pixel_filter=hot_pixel_filter, scatter=False,
-                    irradiance_of=irradiance_of, pixel_overrides={"saturation_current": NO_SATURATION_A},
-                    metadata={"mode": MODE, "v2e_style": info})
+                    options=options, progress=progress)
 
 
 @dataclass

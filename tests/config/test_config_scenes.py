@@ -2,7 +2,6 @@
 
 import copy
 import csv
-from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings

@@ -1,4 +1,4 @@
-"""Frame-to-frame steps with per-pixel substeps (:class:`FrameSteps`, what ``sunsim.simulate``
+"""Frame-to-frame steps with per-pixel substeps (:class:`FrameSteps`, what ``sunsim.pipeline.simulate``
 uses) against a fine fixed-step run: same events, the same timing bound as the global adaptive
 policy, with far fewer irradiance evaluations."""
 

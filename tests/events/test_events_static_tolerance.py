@@ -1,4 +1,4 @@
-"""The fast path's static tolerance (``static_tolerance``, what ``sunsim.simulate`` uses by
+"""The fast path's static tolerance (``static_tolerance``, what ``sunsim.pipeline.simulate`` uses by
 default): input changes below it are deferred until they accumulate past it, so ripple far below
 threshold costs no pixel updates, slow drifts still fire, and event times stay within
 timing_tolerance + 2·tolerance / |ds/dt| of the exact run (s = the pixel's filtered signal).

@@ -97,14 +97,14 @@ def test_comparison_reports_the_black_sun_as_failing(run):
 
 def test_pinhole_image_keeps_the_direct_flux_and_sits_on_the_projected_sun():
     import sunsim
-    from sunsim.experiments.v2e_style import _PinholeSun, direct_transmission
+    from sunsim.optics.pinhole import PinholeSun, direct_transmission
     from sunsim.optics.render import Renderer
 
     scene = sunsim.load_scene(scene_path(1))
     renderer = Renderer(scene, SCALE, scatter=False)
     tau = direct_transmission(renderer, START)
     assert 0.5 < tau <= 1.0
-    sun = _PinholeSun(renderer, 2.0 * SCALE, tau)
+    sun = PinholeSun(renderer, 2.0 * SCALE, tau)
     img = sun(START)
     direct = renderer.irradiance_at(START).direct
     np.testing.assert_allclose(img.sum(dtype=np.float64), direct.sum(dtype=np.float64), rtol=0.02)

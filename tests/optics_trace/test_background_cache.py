@@ -16,22 +16,11 @@ scene 1 at full resolution over the 0.1 s around the centre crossing (benchmarks
 
 @pytest.fixture()
 def interpolating(preview_renderer):
-    r = preview_renderer
-    saved = r.background_interval
-    r.background_interval = 1e-3
-    r._bg_cache.clear()
-    yield r
-    r.background_interval = saved
-    r._bg_cache.clear()
+    return preview_renderer.variant(background_interval=1e-3)
 
 
 def _exact(r, t):
-    saved = r.background_interval
-    r.background_interval = 0.0
-    try:
-        return r.total_at(t)
-    finally:
-        r.background_interval = saved
+    return r.variant(background_interval=0.0).total_at(t)
 
 
 def _rel(a, b):
@@ -57,7 +46,7 @@ def test_window_composition_equals_full(preview_renderer):
 
     r = preview_renderer
     placed = r.placed_at(30.2)
-    ims, sh, wt = [p[0] for p in placed], [p[1] for p in placed], [p[2] for p in placed]
+    ims, sh, wt = [p.image for p in placed], [p.shift for p in placed], [p.weight for p in placed]
     full = compose(ims, r.grid, sh, wt)
     win = compose_window(ims, r.grid, sh, wt, np.zeros_like(full))
     np.testing.assert_allclose(win, full, rtol=1e-5, atol=1e-6 * float(full.max()))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from trace_helpers import camera_sun
 
-from sunsim.optics.render import save_npz, save_png
+from sunsim.io.irradiance_files import save_npz, save_png
 from sunsim.optics.trace.annotate import ANNOTATION_DTYPE
 
 
@@ -14,7 +14,7 @@ def test_components_add_up_and_paths_separate(preview_renderer):
     res = preview_renderer.render(camera_sun(0.4, -0.3), 1361.0)
     assert res.irradiance.shape == (180, 320) and res.irradiance.dtype == np.float32
     np.testing.assert_allclose(res.direct + res.ghosts + res.scatter, res.irradiance, rtol=1e-6)
-    names = [im.name for im, _, _ in res.placed]
+    names = [p.image.name for p in res.placed]
     assert names[0] == "direct" and sum(n.startswith("ghost") for n in names) > 20
     one = sum(res.path_image(n) for n in names if n.startswith("ghost"))
     np.testing.assert_allclose(one, res.ghosts, rtol=1e-4, atol=1e-6 * res.ghosts.max())

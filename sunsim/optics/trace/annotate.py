@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from sunsim.optics.trace.images import PathImage, SensorGrid
+from sunsim.optics.trace.images import PathImage, Placed, SensorGrid
 
 ANNOTATION_DTYPE = np.dtype([
     ("name", "U16"), ("i", "i2"), ("j", "i2"),
@@ -31,23 +31,24 @@ def _moments(im: PathImage, grid: SensorGrid, shift: tuple[float, float]):
     return x[inx], y[iny], v
 
 
-def annotate(ghosts: list[tuple[PathImage, tuple[float, float], float]], grid: SensorGrid, beam_w_m2: float) -> NDArray:
+def annotate(ghosts: list[Placed], grid: SensorGrid, beam_w_m2: float) -> NDArray:
     """Annotations (:data:`ANNOTATION_DTYPE`) of ghost images, brightest (peak) first.
 
-    ``ghosts``: (image, shift [px], weight) triples; the same ghost may appear several times
+    ``ghosts``: :class:`Placed` images (image, shift [px], weight); the same ghost may appear several times
     (two keyframes with their shifts and blend weights) and is then annotated once.
     ``beam_w_m2`` is the beam irradiance the images are scaled to [W/m²].
     """
     groups: dict[str, list] = {}
-    for im, shift, weight in ghosts:
-        if weight > 0:
-            groups.setdefault(im.name, []).append((im, shift, weight))
+    for p in ghosts:
+        if p.weight > 0:
+            groups.setdefault(p.image.name, []).append(p)
     rows = []
     pix_area = (grid.pitch_mm * 1e-3) ** 2
     for name, parts in groups.items():
         xs, ys, vs, peak = [], [], [], 0.0
-        for im, shift, weight in parts:
-            x, y, v = _moments(im, grid, shift)
+        for p in parts:
+            im, weight = p.image, p.weight
+            x, y, v = _moments(im, grid, p.shift)
             if v.size == 0 or not np.any(v):
                 continue
             xx, yy = np.meshgrid(x, y)
@@ -67,7 +68,7 @@ def annotate(ghosts: list[tuple[PathImage, tuple[float, float], float]], grid: S
         r90 = float(r[order][min(np.searchsorted(cum, 0.9 * total), len(r) - 1)])
         power = float(total * pix_area)
         mean = 0.9 * power / (np.pi * max(r90, 0.5) ** 2 * pix_area)
-        im0 = parts[0][0]
+        im0 = parts[0].image
         rows.append((name, -1 if im0.i is None else im0.i, -1 if im0.j is None else im0.j, cx, cy, r90, power, peak, mean,
                      peak / beam_w_m2 if beam_w_m2 > 0 else 0.0, mean / beam_w_m2 if beam_w_m2 > 0 else 0.0))
     out = np.array(rows, dtype=ANNOTATION_DTYPE)

@@ -72,6 +72,21 @@ class PathImage:
         return compose([self], grid)
 
 
+@dataclass(frozen=True)
+class Placed:
+    """A path image placed on the sensor: shifted by ``shift`` (dx, dy) [px] and scaled by
+    ``weight`` (the beam irradiance it is scaled to [W/m²], or a blend weight for a 1 W/m² beam)."""
+
+    image: PathImage
+    shift: tuple[float, float]
+    weight: float
+
+    def scaled(self, factor: float) -> Placed:
+        """The same placement with its weight × ``factor``."""
+        return Placed(self.image, self.shift, self.weight * factor)
+
+
+
 @numba.njit(cache=True, nogil=True)
 def _add_shifted(canvas, crop, ox, oy, scale):
     """canvas[y, x] += scale · crop sampled at (x − ox, y − oy), bilinear (ox, oy may be
@@ -212,4 +227,15 @@ def compose(images: list[PathImage], grid: SensorGrid, shifts_px: list[tuple[flo
             _upsample2_add(canvas(b // 2), canvases[b], float(_MARGIN))
         b //= 2
     out += canvases[1][_MARGIN: _MARGIN + grid.height, _MARGIN: _MARGIN + grid.width]
+    return out
+
+
+def compose_placed(placed: list[Placed], grid: SensorGrid, out: NDArray[np.float32] | None = None,
+                   factor: float = 1.0) -> NDArray[np.float32]:
+    """Sum of placed path images on ``grid`` [W/m²] (× ``factor``): the whole grid, or added into
+    ``out`` over each image's window only (see :func:`compose` and :func:`compose_window`)."""
+    images, shifts, weights = [p.image for p in placed], [p.shift for p in placed], [p.weight * factor for p in placed]
+    if out is None:
+        return compose(images, grid, shifts, weights)
+    compose_window(images, grid, shifts, weights, out)
     return out

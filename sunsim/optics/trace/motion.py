@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from sunsim.optics.trace.images import PathImage
+from sunsim.optics.trace.images import PathImage, Placed
 from sunsim.optics.trace.sampling import pinhole_coords
 
 
@@ -76,5 +76,5 @@ def blend(a: Keyframe, b: Keyframe, t_s: float, sun: NDArray[np.float64]) -> lis
         for im in kf.images:
             j = 0.5 * (im.jacobian + other[im.name]) if im.name in other else im.jacobian
             s = j @ dq
-            out.append((im, (float(s[0]), float(s[1])), weight))
+            out.append(Placed(im, (float(s[0]), float(s[1])), weight))
     return out

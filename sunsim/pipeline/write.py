@@ -1,0 +1,104 @@
+"""The writer consumer of a run: chunks → a Sun-E-layout HDF5 file, atomically and resumably.
+
+:func:`write` streams a :class:`~sunsim.pipeline.run.Run` into
+:class:`~sunsim.io.events_h5.EventWriter` with the run's metadata, telemetry, config texts and
+ghost annotations. Nothing is held in memory beyond one chunk of events; the file appears
+atomically when the run completes.
+
+An interrupted run leaves its committed chunks in a partial file; ``resume=True`` re-runs the
+(deterministic) simulation and the writer skips the events it already has, so the result is
+identical to an uninterrupted run, without lost or duplicated events. (The pixel state is not
+checkpointed, so a resumed run costs as much compute as a fresh one; what it saves is the work
+of rewriting — and it guarantees the identical file.)
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sunsim.pipeline.run import Run
+
+Progress = Callable[[float, int], None]
+"""progress(simulated time [s] since the start of the run, events so far)."""
+
+
+@dataclass
+class SimulationSummary:
+    """What a run produced and what it cost (times in s)."""
+
+    path: Path
+    t_start: float
+    t_end: float
+    n_events: int
+    n_on: int
+    wall_s: float
+    stage_s: dict[str, float] = field(default_factory=dict)
+    steps: int = 0
+    renders: int = 0
+    rejected: int = 0
+    """Proposed steps rejected and retried shorter (each cost one render)."""
+    pixels_updated: int = 0
+    """Pixel updates summed over steps."""
+    segments_flagged: int = 0
+    """Changed 64-pixel row segments summed over steps (fast path)."""
+    n_pixels: int = 0
+    n_segments: int = 0
+
+    @property
+    def mean_rate_ev_s(self) -> float:
+        """Mean event rate over the simulated interval [events/s]."""
+        return self.n_events / max(self.t_end - self.t_start, 1e-12)
+
+    @property
+    def realtime_ratio(self) -> float:
+        """Wall time / simulated time (≤ 1 is faster than real time)."""
+        return self.wall_s / max(self.t_end - self.t_start, 1e-12)
+
+
+def _concat(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+
+
+def write(run: Run, path: str | Path, *, resume: bool = False, progress: Progress | None = None,
+          **writer_options: Any) -> SimulationSummary:
+    """Write ``run`` into ``path`` (sunsim HDF5); ``resume`` continues an interrupted partial of
+    the same run; ``progress(simulated s, events)`` is called after every chunk.
+    ``writer_options`` go to :class:`~sunsim.io.events_h5.EventWriter`."""
+    from sunsim.io.events_h5 import EventWriter
+
+    wall0 = time.perf_counter()
+    w, h = run.resolution
+    writer = EventWriter(path, (w, h), metadata=run.metadata, duration_s=run.t_end - run.t_start, resume=resume,
+                         **writer_options)
+    write_s = 0.0
+    with writer:
+        writer.set_config(**run.configs)
+        writer.set_telemetry(run.telemetry)
+        parts: list[dict[str, np.ndarray]] = []
+        for chunk in run:
+            t0 = time.perf_counter()
+            writer.write(chunk.events)
+            write_s += time.perf_counter() - t0
+            if chunk.ghosts is not None:
+                parts.append(chunk.ghosts)
+            if progress is not None:
+                progress(chunk.t_end_s - run.t_start, writer.n_events)
+        if parts:
+            writer.set_ghosts(_concat(parts))
+    st = run.stats
+    wall = st.stage_s["setup"] + time.perf_counter() - wall0
+    stage = dict(st.stage_s)
+    stage["pixel model"] = wall - stage["setup"] - stage["optics"] - write_s - stage["ghost annotations"]
+    stage["writing"] = write_s
+    return SimulationSummary(
+        path=Path(path), t_start=run.t_start, t_end=run.t_end, n_events=writer.stats.n_events, n_on=writer.stats.n_on,
+        wall_s=wall, stage_s=stage, steps=st.steps, renders=st.renders, rejected=st.rejected,
+        pixels_updated=st.pixels_updated, segments_flagged=st.segments_flagged,
+        n_pixels=w * h, n_segments=h * -(-w // 64),
+    )
