@@ -8,6 +8,7 @@ own module and register on the shared :data:`app`.
 # Imported in pipeline order, which is the order of `sunsim --help`.
 from sunsim.cli import scene_cmds  # noqa: F401, I001
 from sunsim.cli import sim_cmds  # noqa: F401
+from sunsim.cli import events_cmds  # noqa: F401
 from sunsim.cli import io_cmds  # noqa: F401
 from sunsim.cli import bench_cmds  # noqa: F401
 from sunsim.cli import validate_cmds  # noqa: F401
