@@ -4,22 +4,11 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
 from sunsim.cli.common import app, console, err_console, user_errors
-
-
-def _window_origin(src: Any, meta: dict[str, Any], window_us: int) -> int:
-    """Where the windows start [µs]: a simulated file's start time, else the first event,
-    rounded down to a whole number of windows (so that windows line up with 0.1 s telemetry)."""
-    start_s = (meta.get("metadata") or {}).get("start_s")
-    if start_s is not None:
-        t0 = int(round(float(start_s) * 1e6))
-    else:
-        t0 = src.first_t_us() or 0
-    return (t0 // window_us) * window_us
 
 
 @app.command()
@@ -38,18 +27,10 @@ def benchmark(
     """Track the Sun with the Sun-E method and/or TFS; print D, α/β errors per file (+ averages)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from sunsim.benchmarks import (
-        BenchmarkConfig,
-        load_benchmark_config,
-        result_table,
-        run_benchmarks,
-        summarize_sequences,
-    )
+    from sunsim.benchmarks import BenchmarkConfig, load_benchmark_config, result_table, summarize_sequences
+    from sunsim.benchmarks.files import benchmark_file
     from sunsim.core.errors import SunsimError
     from sunsim.io.atomic import atomic_path
-    from sunsim.io.formats import open_events
-    from sunsim.io.formats.scene_meta import camera_from_metadata
-    from sunsim.io.telemetry_csv import read_telemetry_csv
 
     if method not in ("sun-e", "tfs", "all"):
         raise SunsimError(f"--method {method!r}: expected sun-e, tfs or all")
@@ -62,33 +43,20 @@ def benchmark(
         raise SunsimError(f"--window: {exc}") from None
     results, out_json = [], {}
     for path in files:
-        src = open_events(path)
-        meta = src.metadata or {}
-        cam, assumed = camera_from_metadata(meta, src.resolution, focal_length, pixel_pitch * 1e-3)
-        if assumed:
-            err_console.print(f"{path}: no intrinsics in the file; assuming a {focal_length:g} mm lens, {pixel_pitch:g} µm pixels")
-        tel = None
-        if telemetry is not None:
-            tel = read_telemetry_csv(telemetry)
-        elif src.format == "sunsim-h5":
-            from sunsim.io.events_h5 import read_table
-
-            try:
-                tel = read_table(path, "telemetry")[0]
-            except SunsimError:
-                tel = None
         with Progress(TextColumn(f"{path.name}"), BarColumn(), TextColumn("{task.fields[t]:.1f} s"), TimeRemainingColumn(), console=err_console, transient=True) as bar:
             task = bar.add_task("tracking", total=None, t=0.0)
 
             def progress(n_events: int, t_s: float) -> None:
                 bar.update(task, t=t_s)
 
-            result = run_benchmarks(src.chunks(), cam, tel, methods=method, config=cfg, progress=progress,
-                                    start_us=_window_origin(src, meta, cfg.window_us))
+            fb = benchmark_file(path, methods=method, config=cfg, telemetry=telemetry, focal_length_mm=focal_length,
+                                pixel_pitch_mm=pixel_pitch * 1e-3, progress=progress)
+        if fb.intrinsics_assumed:
+            err_console.print(f"{path}: no intrinsics in the file; assumed a {focal_length:g} mm lens, {pixel_pitch:g} µm pixels")
+        result, alignment = fb.result, fb.alignment
         name = path.stem
-        alignment = (meta.get("metadata") or {}).get("alignment") or "unknown"
         results.append((name, alignment, result))
-        console.print(result_table(result, title=f"{path}  (telemetry: {'yes' if tel is not None else 'none: metrics unavailable'})"))
+        console.print(result_table(result, title=f"{path}  (telemetry: {'yes' if fb.has_telemetry else 'none: metrics unavailable'})"))
         out_json[str(path)] = result.to_json()
         if figure is not None:
             fig_path = figure if len(files) == 1 else figure.with_name(f"{figure.stem}-{name}{figure.suffix}")
