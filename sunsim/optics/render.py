@@ -50,7 +50,7 @@ BACKGROUND_INTERVAL = 1e-3
 the centre crossing (frames every 0.37 ms): the interpolated frame differs from the exact one by
 at most 3.6e-4 of the local irradiance (+ E_dark), i.e. < 0.2 % of the 0.22 ln threshold and
 below the pixel model's 2.2e-3 static tolerance; with the focused ghosts interpolated too it
-was 3e-3, hence ``background_exact_level``. tests/optics_trace/test_background_cache.py checks
+was 3e-3, hence ``background_exact_level``. tests/optics/trace/test_background_cache.py checks
 1e-3 at preview size and exactness at the knots."""
 
 @dataclass(frozen=True, eq=False)
