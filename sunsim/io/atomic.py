@@ -39,7 +39,15 @@ def current_umask() -> int:
     return mask
 
 
-def write_error(target: str | Path, exc: BaseException) -> SunsimError:
+class OutputError(SunsimError):
+    """A write of ``target`` failed for ``reason`` (one line: "cannot write TARGET: reason")."""
+
+    def __init__(self, target: str | Path, reason: str):
+        self.target, self.reason = Path(target), reason
+        super().__init__(f"cannot write {target}: {reason}")
+
+
+def write_error(target: str | Path, exc: BaseException) -> OutputError:
     """The one-line error for a failed write of ``target``."""
     import re
 
@@ -50,18 +58,20 @@ def write_error(target: str | Path, exc: BaseException) -> SunsimError:
     reason = reason.splitlines()[0] if reason else type(exc).__name__
     if (isinstance(exc, OSError) and exc.errno == errno.EFBIG) or "file too large" in reason.lower():
         reason = "file too large (the file-size limit, ulimit -f, or the file system's)"
-    return SunsimError(f"cannot write {target}: {reason}")
+    return OutputError(target, reason)
 
 
 def is_write_error(exc: BaseException) -> bool:
     """True for an OSError of the file system that a write can raise (see :data:`WRITE_ERRNOS`),
     including HDF5's write failures, which h5py raises without an errno."""
+    if isinstance(exc, RuntimeError) and "write failed" in str(exc):  # h5py's flush/close
+        return True
     if not isinstance(exc, OSError) or isinstance(exc, FileNotFoundError):
         return False
     if exc.errno in WRITE_ERRNOS:
         return True
     text = str(exc).lower()
-    return exc.errno is None and any(k in text for k in ("write failed", "can't write", "file write failed",
+    return any(k in text for k in ("write failed", "can't write", "file write failed",
                                                          "unable to flush", "unable to extend", "file too large",
                                                          "no space left", "unable to create file"))
 
@@ -90,6 +100,8 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
         os.replace(tmp_path, target)
     except BaseException as exc:
         tmp_path.unlink(missing_ok=True)
+        if isinstance(exc, OutputError) and exc.target != target:  # a writer named the temporary file
+            raise OutputError(target, exc.reason) from None
         if is_write_error(exc):
             raise write_error(target, exc) from None
         raise

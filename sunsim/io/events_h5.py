@@ -50,7 +50,7 @@ from sunsim.io.formats.h5tree import (
 )
 from sunsim.io.formats.scene_meta import scene_config_texts, scene_metadata
 from sunsim.io.formats.stats import StreamStats
-from sunsim.io.lock import OutputLock, discard_h5
+from sunsim.io.lock import GuardedFile, OutputLock
 from sunsim.io.telemetry_csv import UNITS as TELEMETRY_UNITS
 
 __all__ = ["GHOST_UNITS", "EventWriter", "is_sunsim_h5", "iter_chunks", "partial_path", "read_events", "read_metadata",
@@ -115,6 +115,7 @@ class EventWriter:
         self.partial = partial_path(self.path)
         self._f = None
         self._ds = None
+        self._raw: GuardedFile | None = None
         if fingerprint is None and metadata is not None:
             fingerprint = default_fingerprint(resolution, metadata, duration_s)
         self.fingerprint = fingerprint
@@ -130,13 +131,11 @@ class EventWriter:
             if resume and self.partial.exists():
                 self._reopen(replay)
             else:
-                self._create(resolution, compression, chunk_events)
+                self._guarded(self._create, resolution, compression, chunk_events)
             if metadata:
                 self.set_metadata(metadata)
         except BaseException:
-            if self._f is not None:
-                self._f.close()
-                self._f = None
+            self._close_h5()
             self._lock.release()
             raise
 
@@ -148,7 +147,7 @@ class EventWriter:
         # whose writer was killed can be reopened by plain HDF5 without h5clear.
         try:
             self.partial.parent.mkdir(parents=True, exist_ok=True)
-            f = self._f = h5py.File(self.partial, "w", libver="earliest")
+            f = self._f = self._open_h5("w")
         except OSError as exc:
             raise write_error(self.path, exc) from None
         self.width, self.height = (int(v) for v in resolution)
@@ -182,17 +181,16 @@ class EventWriter:
 
     def _reopen(self, replay: bool) -> None:
         try:
-            f = h5py.File(self.partial, "r+")
+            f = self._open_h5("r+")
         except OSError as exc:
             raise SunsimError(f"cannot resume: {self.partial} is damaged ({exc}); delete it and run again") from exc
         self._f = f
         if f.attrs.get("format") != FORMAT or "events" not in f:
-            f.close()
+            self._close_h5()
             raise SunsimError(f"cannot resume: {self.partial} is not a sunsim event file")
         recorded = to_jsonable(f.attrs.get("fingerprint"))
         if self.fingerprint is not None and recorded != self.fingerprint:
-            f.close()
-            self._f = None
+            self._close_h5()
             why = "records no fingerprint" if recorded is None else "was started by a different run"
             raise SunsimError(
                 f"cannot resume {self.path}: the partial file {self.partial.name} {why} (the scene, lens, sensor, "
@@ -208,7 +206,7 @@ class EventWriter:
                 self.stats.add(ds[lo : lo + self.chunk_events])
             f.flush()
         except (OSError, RuntimeError, ValueError) as exc:
-            f.close()
+            self._close_h5()
             raise SunsimError(f"cannot resume: {self.partial} is damaged ({exc}); delete it and run again") from exc
         self.resumed_events = committed
         self._skip = committed if replay else 0
@@ -249,19 +247,47 @@ class EventWriter:
             self._buf.append(ev[pos:].copy())
             self._buf_n += ev.size - pos
 
+    def _open_h5(self, mode: str) -> h5py.File:
+        """The partial file through a :class:`~sunsim.io.lock.GuardedFile` (HDF5 never sees a
+        failed write: the writer checks for one after each step)."""
+        self._raw = GuardedFile(self.partial, "w+b" if mode == "w" else "r+b")
+        try:
+            return h5py.File(self._raw, mode, libver="earliest") if mode == "w" else h5py.File(self._raw, mode)
+        except BaseException:
+            self._raw.close()
+            self._raw = None
+            raise
+
+    def _close_h5(self) -> OSError | None:
+        """Close the HDF5 file and the file under it; returns the first failed write, if any."""
+        self._ds = None
+        if self._f is not None:
+            try:
+                self._f.close()
+            except (OSError, RuntimeError):
+                pass
+            self._f = None
+        error = None
+        if self._raw is not None:
+            error = self._raw.error
+            self._raw.close()
+            self._raw = None
+        return error
+
     def _guarded(self, func: Any, *args: Any) -> Any:
         """Run a writing step; a failed write gives up the file (see :meth:`_fail`)."""
         try:
-            return func(*args)
+            out = func(*args)
         except (OSError, RuntimeError) as exc:
-            self._fail(exc)
+            self._fail(self._raw.error if self._raw is not None and self._raw.error else exc)
+        if self._raw is not None and self._raw.error is not None:
+            self._fail(self._raw.error)
+        return out
 
     def _fail(self, exc: BaseException) -> None:
-        """A write failed: close the file without a further write, delete it, release the lock
+        """A write failed: close the file (later writes are dropped), delete it, release the lock
         and raise one SunsimError naming the output."""
-        if self._f is not None:
-            discard_h5(self._f)
-        self._f = self._ds = None
+        self._close_h5()
         self.partial.unlink(missing_ok=True)
         self._lock.release()
         raise write_error(self.path, exc) from None
@@ -349,18 +375,16 @@ class EventWriter:
         self._ds = None
         f.close()
         self._f = None
-        fd = os.open(self.partial, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        if self._raw.error is None:
+            os.fsync(self._raw.fileno())
+        error = self._close_h5()
+        if error is not None:
+            raise error
         os.replace(self.partial, self.path)
 
     def abort(self) -> None:
         """Stop writing and delete the partial file (nothing is written to the target)."""
-        if self._f is not None:
-            discard_h5(self._f)
-            self._f = self._ds = None
+        self._close_h5()
         self.partial.unlink(missing_ok=True)
         self._lock.release()
 
@@ -371,14 +395,8 @@ class EventWriter:
         if exc_type is None:
             self.close()
             return
-        if self._f is not None:  # keep the committed part for resume=True
-            try:
-                self._ds = None
-                self._f.close()
-            except (OSError, RuntimeError):
-                discard_h5(self._f)
-                self.partial.unlink(missing_ok=True)
-            self._f = None
+        if self._f is not None and self._close_h5() is not None:  # keep the committed part for resume=True,
+            self.partial.unlink(missing_ok=True)  # unless the file could not be written
         self._lock.release()
 
 

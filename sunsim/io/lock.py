@@ -1,5 +1,5 @@
-"""An exclusive, advisory lock per output file (:class:`OutputLock`) and a safe way to give up an
-HDF5 file whose writes failed (:func:`discard_h5`).
+"""An exclusive, advisory lock per output file (:class:`OutputLock`) and a file for HDF5 writers
+that a failed write cannot crash (:class:`GuardedFile`).
 
 The lock is ``flock`` on a hidden ``.NAME.lock`` beside the output, taken without waiting: a
 second writer of the same output gets a clear SunsimError before it touches the partial file
@@ -86,24 +86,62 @@ class OutputLock:
         self.release()
 
 
-def discard_h5(f: Any) -> None:
-    """Close an open h5py File whose writes failed, without a crash, and without writing more.
+class GuardedFile:
+    """A binary file for h5py's ``fileobj`` driver that never lets a write fail inside HDF5.
 
-    HDF5 flushes on close; when the disk is full or the file-size limit reached, that flush fails
-    again and leaves h5py's object ids half released, which ends in a segmentation fault when the
-    remaining ids are freed. So the file's descriptor is first pointed at /dev/null (the final
-    flush then succeeds into nothing), then the file is closed. The caller deletes the file.
+    HDF5 writes at many points (flushes, but also when an object id is released or a cache
+    entry evicted); a write that fails there leaves h5py's ids half released and the process
+    ends in a segmentation fault. This file catches the OSError of a failed write, records it in
+    :attr:`error` and reports success to HDF5; later writes are dropped. The writer checks
+    :attr:`error` after each step, gives the file up (its content is then garbage) and reports
+    the first error. Reads, seeks and truncation go to the real file (unbuffered).
     """
-    try:
-        fd = f.id.get_vfd_handle()
-        null = os.open(os.devnull, os.O_RDWR)
-        try:
-            os.dup2(null, int(fd))
-        finally:
-            os.close(null)
-    except Exception:  # noqa: BLE001 - not a sec2 file, or already closed: close as it is
-        pass
-    try:
-        f.close()
-    except Exception:  # noqa: BLE001 - nothing useful remains to be written
-        pass
+
+    def __init__(self, path: str | Path, mode: str):
+        self.name = str(path)
+        self._fh = open(path, mode, buffering=0)  # noqa: SIM115 - closed by close()
+        self.error: OSError | None = None
+
+    def write(self, data: Any) -> int:
+        n = memoryview(data).nbytes
+        if self.error is None:
+            try:
+                view, done = memoryview(data).cast("B"), 0
+                while done < n:
+                    done += self._fh.write(view[done:])
+            except OSError as exc:
+                self.error = exc
+        return n
+
+    def readinto(self, buf: Any) -> int:
+        return self._fh.readinto(buf)
+
+    def read(self, n: int = -1) -> bytes:
+        return self._fh.read(n)
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        return self._fh.seek(offset, whence)
+
+    def tell(self) -> int:
+        return self._fh.tell()
+
+    def truncate(self, size: int | None = None) -> int:
+        if self.error is None:
+            try:
+                return self._fh.truncate(size)
+            except OSError as exc:
+                self.error = exc
+        return self._fh.tell() if size is None else size
+
+    def flush(self) -> None:
+        pass  # unbuffered: every write is already with the OS
+
+    def fileno(self) -> int:
+        return self._fh.fileno()
+
+    def close(self) -> None:
+        self._fh.close()
+
+    @property
+    def closed(self) -> bool:
+        return self._fh.closed

@@ -38,6 +38,8 @@ TRIGGER_DTYPE = np.dtype(
 INDEX_DTYPE = np.dtype([("id", "<u8"), ("ts", "<i8")])
 INDEX_PERIOD_US = 2000
 CHUNK = 16384
+CACHE_BYTES = 64 << 20
+"""Chunk cache of the writer [bytes]: holds a whole batch of 1 M events (16 MB) until its flush."""
 
 
 def _load_plugins() -> None:
@@ -124,50 +126,71 @@ def write_prophesee_hdf5(
     chunks: Iterator[np.ndarray], dst: Path, resolution: tuple[int, int], attrs: dict[str, str] | None = None
 ) -> dict[str, Any]:
     """Write EVENT_DTYPE chunks (sorted by t [µs]) in the Prophesee HDF5 layout (gzip instead of
-    ECF), streaming; ``attrs``: extra root attributes (strings). Returns ``{"n_events": ...}``."""
-    with h5py.File(dst, "w") as f:
-        for k, v in {
-            "version": "1.0",
-            "geometry": f"{resolution[0]}x{resolution[1]}",
-            "format": "gzip",
-            **(attrs or {}),
-        }.items():
-            f.attrs[k] = str(v).encode("ascii", "replace")
-        cd = f.create_group("CD", track_order=True)
-        ev_ds = cd.create_dataset(
-            "events", shape=(0,), maxshape=(None,), chunks=(CHUNK,), dtype=CD_DTYPE, compression="gzip", shuffle=True
-        )
-        idx_ds = cd.create_dataset("indexes", shape=(0,), maxshape=(None,), chunks=(CHUNK,), dtype=INDEX_DTYPE)
-        trig = f.create_group("EXT_TRIGGER", track_order=True)
-        trig.create_dataset("events", shape=(0,), maxshape=(None,), chunks=(CHUNK,), dtype=TRIGGER_DTYPE)
-        trig.create_dataset("indexes", shape=(0,), maxshape=(None,), chunks=(CHUNK,), dtype=INDEX_DTYPE)
-        n, first, next_k, last_t = 0, None, 0, None
-        for ev in chunks:
-            if ev.size == 0:
-                continue
-            t = ev["t"].astype(np.int64)
-            if (last_t is not None and t[0] < last_t) or bool((np.diff(t) < 0).any()):
-                raise SunsimError("Prophesee HDF5 export needs events sorted by t")
-            last_t = int(t[-1])
-            if first is None:
-                first = int(t[0])
-                idx_ds.attrs["offset"] = str(-first).encode("ascii")
-                _append(idx_ds, np.array([(0, -1)], INDEX_DTYPE))
-            rec = np.zeros(ev.size, CD_DTYPE)
-            rec["x"], rec["y"], rec["p"], rec["t"] = ev["x"], ev["y"], ev["p"], t
-            _append(ev_ds, rec)
-            # index entry k: first event with t >= first + k·2 ms (its id and relative ts)
-            last_k = (last_t - first) // INDEX_PERIOD_US
-            if last_k >= next_k:
-                ks = np.arange(next_k, last_k + 1)
-                pos = np.searchsorted(t, first + ks * INDEX_PERIOD_US, side="left")
-                entries = np.empty(ks.size, INDEX_DTYPE)
-                entries["id"] = n + pos
-                entries["ts"] = t[np.minimum(pos, t.size - 1)] - first
-                _append(idx_ds, entries)
-                next_k = last_k + 1
-            n += ev.size
+    ECF), streaming; ``attrs``: extra root attributes (strings). Returns ``{"n_events": ...}``.
+    A failed write (full disk, file-size limit) closes the file without a crash and re-raises."""
+    from sunsim.io.lock import GuardedFile
+
+    # HDF5 writes through a GuardedFile: a failed write (full disk, file-size limit) is recorded
+    # there instead of failing inside HDF5 (which would end in a crash); checked after each batch
+    raw = GuardedFile(dst, "w+b")
+    try:
+        with h5py.File(raw, "w", rdcc_nbytes=CACHE_BYTES, rdcc_nslots=4099) as f:
+            n = _fill(f, chunks, resolution, attrs, raw)
+    finally:
+        raw.close()
+    if raw.error is not None:
+        raise raw.error
     return {"n_events": n}
+
+
+def _fill(f: h5py.File, chunks: Iterator[np.ndarray], resolution: tuple[int, int], attrs: dict[str, str] | None,
+          raw: Any) -> int:
+    """The body of :func:`write_prophesee_hdf5`: fill an open file; returns the event count."""
+    for k, v in {
+        "version": "1.0",
+        "geometry": f"{resolution[0]}x{resolution[1]}",
+        "format": "gzip",
+        **(attrs or {}),
+    }.items():
+        f.attrs[k] = str(v).encode("ascii", "replace")
+    cd = f.create_group("CD", track_order=True)
+    ev_ds = cd.create_dataset(
+        "events", shape=(0,), maxshape=(None,), chunks=(CHUNK,), dtype=CD_DTYPE, compression="gzip", shuffle=True
+    )
+    idx_ds = cd.create_dataset("indexes", shape=(0,), maxshape=(None,), chunks=(CHUNK,), dtype=INDEX_DTYPE)
+    trig = f.create_group("EXT_TRIGGER", track_order=True)
+    trig.create_dataset("events", shape=(0,), maxshape=(None,), chunks=(CHUNK,), dtype=TRIGGER_DTYPE)
+    trig.create_dataset("indexes", shape=(0,), maxshape=(None,), chunks=(CHUNK,), dtype=INDEX_DTYPE)
+    n, first, next_k, last_t = 0, None, 0, None
+    for ev in chunks:
+        if ev.size == 0:
+            continue
+        t = ev["t"].astype(np.int64)
+        if (last_t is not None and t[0] < last_t) or bool((np.diff(t) < 0).any()):
+            raise SunsimError("Prophesee HDF5 export needs events sorted by t")
+        last_t = int(t[-1])
+        if first is None:
+            first = int(t[0])
+            idx_ds.attrs["offset"] = str(-first).encode("ascii")
+            _append(idx_ds, np.array([(0, -1)], INDEX_DTYPE))
+        rec = np.zeros(ev.size, CD_DTYPE)
+        rec["x"], rec["y"], rec["p"], rec["t"] = ev["x"], ev["y"], ev["p"], t
+        _append(ev_ds, rec)
+        # index entry k: first event with t >= first + k·2 ms (its id and relative ts)
+        last_k = (last_t - first) // INDEX_PERIOD_US
+        if last_k >= next_k:
+            ks = np.arange(next_k, last_k + 1)
+            pos = np.searchsorted(t, first + ks * INDEX_PERIOD_US, side="left")
+            entries = np.empty(ks.size, INDEX_DTYPE)
+            entries["id"] = n + pos
+            entries["ts"] = t[np.minimum(pos, t.size - 1)] - first
+            _append(idx_ds, entries)
+            next_k = last_k + 1
+        n += ev.size
+        f.flush()
+        if raw.error is not None:
+            raise raw.error
+    return n
 
 
 def _append(ds: h5py.Dataset, rows: np.ndarray) -> None:
