@@ -65,6 +65,16 @@ def simulate(scene: Scene, path: str | Path, *, start: float = 0.0, duration: fl
                      resume=resume, progress=progress)
 
 
+def events_from_frames(frames: Any, times: Any = None, **kwargs: Any) -> Any:
+    """IMX636 events of a frame sequence (array, path to a stack, image folder or video) at
+    ``times`` [s] (or ``fps=``), an iterable of event chunks; see
+    :func:`sunsim.pipeline.frames.events_from_frames` for ``sensor``, ``bias_set``, ``seed``,
+    ``input``, ``scale``, ``fit`` and ``options``."""
+    from sunsim.pipeline.frames import events_from_frames as _events
+
+    return _events(frames, times, **kwargs)
+
+
 def read_events(path: str | Path) -> np.ndarray:
     """All events of a file in any supported format, as one EVENT_DTYPE array (x, y, t [µs], p)."""
     from sunsim.io.formats import open_events
@@ -105,5 +115,5 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'sunsim' has no attribute {name!r}")
 
 
-__all__ = ["ConfigError", "RunOptions", "SunsimError", "__version__", "benchmark", "load_scene", "read_events",
-           "render", "run", "simulate", "telemetry", "validate"]
+__all__ = ["ConfigError", "RunOptions", "SunsimError", "__version__", "benchmark", "events_from_frames", "load_scene",
+           "read_events", "render", "run", "simulate", "telemetry", "validate"]
