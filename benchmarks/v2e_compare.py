@@ -50,7 +50,11 @@ def counts_map(x: np.ndarray, y: np.ndarray, width: int, height: int) -> np.ndar
 
 def run_sunsim(frames, times, width, height, v2e_opts, scale, static_tolerance):
     from sunsim.events.biases import pixel_params_from
-    from sunsim.pipeline.frames import events_from_frames, sensor_and_bias, v2e_overrides
+    from sunsim.pipeline.frames import (
+        events_from_frames,
+        sensor_and_bias,
+        v2e_overrides,
+    )
     from sunsim.pipeline.options import RunOptions
 
     cfg, bias, pitch, _, _ = sensor_and_bias()  # the default sensor file's photodiode
@@ -81,7 +85,7 @@ def run_v2e(frames, times, width, height, v2e_opts):
             parts.append(np.asarray(out))
     wall = time.perf_counter() - t0
     ev = np.concatenate(parts) if parts else np.zeros((0, 4))
-    return {"wall_s": wall, "fps": len(times) / wall, "n": int(len(ev)), "n_on": int((ev[:, 3] > 0).sum()),
+    return {"wall_s": wall, "fps": len(times) / wall, "n": len(ev), "n_on": int((ev[:, 3] > 0).sum()),
             "counts": counts_map(ev[:, 1], ev[:, 2], width, height), "device": device}
 
 

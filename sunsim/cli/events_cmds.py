@@ -58,14 +58,24 @@ def events(
     force: Annotated[bool, typer.Option(help="replace an existing output file")] = False,
 ) -> None:
     """Run sunsim's IMX636 pixel model on frames (v2e-style input) into a sunsim HDF5 event file."""
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     from sunsim.core.errors import SunsimError
     from sunsim.events.biases import pixel_params_from
     from sunsim.io.events_h5 import EventWriter
     from sunsim.io.frames_in import open_frames
     from sunsim.io.guard import check_output
-    from sunsim.pipeline.frames import DEFAULT_SENSOR, events_from_frames, sensor_and_bias
+    from sunsim.pipeline.frames import (
+        DEFAULT_SENSOR,
+        events_from_frames,
+        sensor_and_bias,
+    )
     from sunsim.pipeline.options import RunOptions
 
     check_output(output, [source, times, sensor], force=force, kind="events")
@@ -73,17 +83,15 @@ def events(
     run_input = input or ("irradiance" if frames.kind in ("npy", "npz", "hdf5") else "luminance")
     cfg, bias, pitch, _, _ = sensor_and_bias(sensor, bias_set)
     unit = pixel_params_from(cfg, bias, 1, 1, pitch)
-    overrides = _v2e_options(run_input, frames.dtype, scale, unit.gain, unit.dark_current, pos_thres=pos_thres,
-                             neg_thres=neg_thres, sigma_thres=sigma_thres, cutoff_hz=cutoff_hz, leak_rate_hz=leak_rate_hz,
-                             shot_noise_rate_hz=shot_noise_rate_hz, refractory_period_s=refractory_period)
     if static_tolerance is not None and not static_tolerance >= 0:
         raise SunsimError(f"--static-tolerance must be >= 0, got {static_tolerance}")
+    given = {"pos_thres": pos_thres, "neg_thres": neg_thres, "sigma_thres": sigma_thres, "cutoff_hz": cutoff_hz,
+             "leak_rate_hz": leak_rate_hz, "shot_noise_rate_hz": shot_noise_rate_hz, "refractory_period_s": refractory_period}
+    overrides = _v2e_options(run_input, frames.dtype, scale, unit.gain, unit.dark_current, **given)
     options = RunOptions(pixel_overrides=overrides, static_tolerance=static_tolerance, hot_pixel_filter=hot_pixel_filter)
     run = events_from_frames(frames, times, fps=fps, sensor=sensor, bias_set=bias_set, seed=seed, input=run_input,
                              scale=scale, fit=fit, options=options)
-    meta = {**run.describe(), "v2e_options": {k: v for k, v in dict(pos_thres=pos_thres, neg_thres=neg_thres,
-            sigma_thres=sigma_thres, cutoff_hz=cutoff_hz, leak_rate_hz=leak_rate_hz, shot_noise_rate_hz=shot_noise_rate_hz,
-            refractory_period_s=refractory_period).items() if v is not None}}
+    meta = {**run.describe(), "v2e_options": {k: v for k, v in given.items() if v is not None}}
     wall0 = time.perf_counter()
     span = run.t_end - run.t_start
     writer = EventWriter(output, (run.width, run.height), metadata=meta, duration_s=span)

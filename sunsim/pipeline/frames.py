@@ -35,7 +35,15 @@ from sunsim.config.sensor import BiasSet, PixelConfig, SensorConfig, load_sensor
 from sunsim.core.errors import SunsimError
 from sunsim.events.biases import PixelParams, pixel_params_from
 from sunsim.events.simulator import FixedSteps, FrameSteps, FrameTimes
-from sunsim.io.frames_in import INPUTS, ArrayFrames, FrameSource, StreamFrames, frame_times, open_frames, to_irradiance
+from sunsim.io.frames_in import (
+    INPUTS,
+    ArrayFrames,
+    FrameSource,
+    StreamFrames,
+    frame_times,
+    open_frames,
+    to_irradiance,
+)
 from sunsim.pipeline.events import event_simulator, with_overrides
 from sunsim.pipeline.options import RunOptions
 
@@ -203,7 +211,7 @@ class FrameRun:
 
 def events_from_frames(frames: Any, times: Any = None, *, fps: float | None = None, sensor: Any = None,
                        bias_set: str | BiasSet = "default", seed: int = 0, input: str = "irradiance",
-                       scale: float = 1.0, fit: str = "sensor", options: RunOptions = RunOptions(),
+                       scale: float = 1.0, fit: str = "sensor", options: RunOptions | None = None,
                        short_term_instability: float = 0.0) -> FrameRun:
     """The IMX636 events of a frame sequence, as an iterable of time-sorted event chunks.
 
@@ -222,6 +230,7 @@ def events_from_frames(frames: Any, times: Any = None, *, fps: float | None = No
     Bad input raises one :class:`SunsimError` (before any event for what can be checked up front:
     shape, times, readability; NaN or negative irradiance in a later frame when it is read).
     """
+    options = options if options is not None else RunOptions()
     if input not in INPUTS:
         raise SunsimError(f"input must be one of {', '.join(INPUTS)}, got {input!r}")
     if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):

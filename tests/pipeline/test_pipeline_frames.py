@@ -19,9 +19,9 @@ from sunsim.core.errors import SunsimError
 from sunsim.events.biases import PixelParams
 from sunsim.events.synthetic import MovingSpot
 from sunsim.io.events_h5 import partial_path, read_events, read_metadata
+from sunsim.io.frames_in import ArrayFrames
 from sunsim.pipeline import RunOptions, default_static_tolerance, run, write
 from sunsim.pipeline.frames import FrameIrradiance, events_from_frames, v2e_overrides
-from sunsim.io.frames_in import ArrayFrames
 
 runner = CliRunner()
 H, W = 54, 96  # a 0.075 preview of the 1280x720 sensor (even sizes, as video codecs want)
@@ -117,7 +117,7 @@ def test_moving_disk_npy_through_the_cli(tmp_path):
 
 def test_frames_are_stepped_at_their_times_and_chunk_boundaries_between_frames_stay_on_the_ramp():
     frames, times = _disk(n=40, dt=1.0 / 300)  # 300 frames/s; 10.7 ms chunks end between frames
-    kw = dict(seed=2, options=RunOptions(chunk=0.0107))
+    kw = {"seed": 2, "options": RunOptions(chunk=0.0107)}
     split = events_from_frames(frames, times, **kw)
     ev_split = split.events()
     whole = events_from_frames(frames, times, seed=2, options=RunOptions(chunk=1.0)).events()
