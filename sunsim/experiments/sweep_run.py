@@ -11,11 +11,11 @@ Layout of a sweep's output directory::
     OUTDIR/sweep.csv           the table, one row per finished point (+ sweep.parquet with pyarrow)
     OUTDIR/<axis>.png          metrics against each axis (:mod:`sunsim.experiments.sweep_figures`)
 
-Every executor runs the same picklable :func:`run_point` on a :class:`PointTask`; a point is
-deterministic from its seed, so serial, pool and cluster runs give the same rows (apart from the
-``wall_s`` column). With Dask, OUTDIR must be on a file system the workers share. Pool
-workers are started with ``spawn`` (the parent may hold Dr.Jit/LLVM threads, which ``fork``
-would copy unsafely), so a script that calls ``run_sweep(workers > 1)`` needs the usual
+Every executor (:mod:`sunsim.experiments.executors`, shared with ``sunsim dataset``) runs the
+same picklable :func:`run_point` on a :class:`PointTask`; a point is deterministic from its seed,
+so serial, pool and cluster runs give the same rows (apart from the ``wall_s`` column). With
+Dask, OUTDIR must be on a file system the workers share. Pool workers are started with
+``spawn``, so a script that calls ``run_sweep(workers > 1)`` needs the usual
 ``if __name__ == "__main__":`` guard.
 """
 
@@ -24,17 +24,22 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import time
-from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from sunsim.core.errors import SunsimError
+from sunsim.experiments.executors import (
+    DaskExecutor,
+    PoolExecutor,
+    SerialExecutor,
+    make_executor,
+)
 from sunsim.experiments.sweep import RENDER_METRICS, Point, Sweep
+
+__all__ = ["DaskExecutor", "PointTask", "PoolExecutor", "Row", "SerialExecutor", "finished_row", "make_executor",
+           "read_table", "run_point", "run_sweep", "tasks_of", "write_table"]
 
 Row = dict[str, Any]
 """One table row: ``index``, ``key``, ``seed``, the axis values, ``n_events``, ``wall_s`` [s]
@@ -130,88 +135,6 @@ def finished_row(task: PointTask) -> Row | None:
     return doc.get("row")
 
 
-# ---- executors -------------------------------------------------------------------------------
-
-class SerialExecutor:
-    """Runs tasks one by one in this process (lazily, so Ctrl-C stops between points)."""
-
-    def map_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[tuple[Any, Any]]:
-        """Yield (task, fn(task)) as each finishes."""
-        for t in tasks:
-            yield t, fn(t)
-
-    def close(self, cancel: bool = False) -> None:
-        """Nothing to release."""
-
-
-class PoolExecutor:
-    """A local process pool (``spawn`` start method: workers start clean of the parent's JIT state)."""
-
-    def __init__(self, workers: int):
-        import multiprocessing
-
-        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
-
-    def map_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[tuple[Any, Any]]:
-        """Yield (task, result) as each finishes; a worker's exception is re-raised here."""
-        futures: dict[Future, Any] = {self.pool.submit(fn, t): t for t in tasks}
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for f in done:
-                try:
-                    result = f.result()
-                except BrokenProcessPool as exc:
-                    raise SunsimError(
-                        f"a sweep worker process died ({exc}); from a Python script, call run_sweep(workers > 1) "
-                        "under `if __name__ == \"__main__\":` (workers are spawned and re-import the script)"
-                    ) from None
-                yield futures[f], result
-
-    def close(self, cancel: bool = False) -> None:
-        """Shut the pool down (dropping queued points when ``cancel``)."""
-        self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
-
-
-class DaskExecutor:
-    """A Dask distributed cluster at ``address`` (``tcp://host:8786``); needs a shared OUTDIR."""
-
-    def __init__(self, address: str):
-        try:
-            from dask.distributed import Client
-        except ImportError:
-            raise SunsimError('--scheduler needs Dask distributed: pip install "dask[distributed]"') from None
-        try:
-            self.client = Client(address)
-        except OSError as exc:
-            raise SunsimError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
-        self._futures: list[Any] = []
-
-    def map_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[tuple[Any, Any]]:
-        """Yield (task, result) as each finishes on the cluster."""
-        from dask.distributed import as_completed
-
-        futures = {self.client.submit(fn, t, pure=False, key=f"sunsim-{t.point.key}-{os.getpid()}"): t for t in tasks}
-        self._futures = list(futures)
-        for f in as_completed(self._futures):
-            yield futures[f], f.result()
-
-    def close(self, cancel: bool = False) -> None:
-        """Disconnect (cancelling this sweep's unfinished points when ``cancel``)."""
-        if cancel and self._futures:
-            self.client.cancel(self._futures)
-        self.client.close()
-
-
-def make_executor(workers: int = 1, scheduler: str | None = None) -> SerialExecutor | PoolExecutor | DaskExecutor:
-    """Serial for 1 worker, a process pool for more, Dask when ``scheduler`` is given."""
-    if scheduler:
-        return DaskExecutor(scheduler)
-    if workers < 1:
-        raise SunsimError("--workers must be >= 1")
-    return SerialExecutor() if workers == 1 else PoolExecutor(workers)
-
-
 # ---- the sweep -------------------------------------------------------------------------------
 
 def tasks_of(sweep: Sweep, outdir: Path) -> list[PointTask]:
@@ -259,7 +182,7 @@ def run_sweep(
     executor = make_executor(workers, scheduler) if todo else SerialExecutor()
     ok = False
     try:
-        for t, row in executor.map_unordered(run_point, todo):
+        for t, row in executor.map_unordered(run_point, todo, key=lambda t: t.point.key):
             rows[t.point.index] = row
             if on_point is not None:
                 on_point(row, False)

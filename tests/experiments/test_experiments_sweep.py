@@ -199,7 +199,7 @@ def test_dask_executor_path_with_a_stand_in_client(monkeypatch):
     from concurrent.futures import Future
 
     class Client:
-        def __init__(self, address):
+        def __init__(self, address, timeout=None):
             self.address, self.cancelled, self.closed = address, [], False
 
         def submit(self, fn, arg, pure=True, key=None):
