@@ -32,7 +32,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "sunsim"
 
 STAGES = ("core", "config", "optics", "scene", "events", "io", "pipeline", "benchmarks", "analysis", "validation",
           "experiments", "cli", "api")
-SPECIAL = {"sunsim": "api", "sunsim._llvm": "core", "sunsim.backend": "core"}
+SPECIAL = {"sunsim": "api", "sunsim.__main__": "api", "sunsim._llvm": "core", "sunsim.backend": "core"}
 
 
 def _modules() -> dict[str, Path]:

@@ -58,8 +58,8 @@ def as_source(obj: SourceLike, resolution: tuple[int, int] | None = None) -> Eve
 
 def own_table(src: EventSource, name: str) -> dict[str, np.ndarray] | None:
     """The ``telemetry`` or ``ghosts`` table stored in a sunsim HDF5 file (None otherwise)."""
-    if src.format != "sunsim-h5":
-        return None
+    if src.format != "sunsim-h5":  # an export's ground-truth sidecar, if any
+        return src.table(name) if name == "telemetry" else None
     from sunsim.io.events_h5 import read_table
 
     try:

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from sunsim.cli.common import app, console, err_console, user_errors
+from sunsim.cli.common import FORCE_HELP, app, console, err_console, guard, number_option, user_errors
 
 
 @app.command()
@@ -23,6 +23,7 @@ def benchmark(
     figure: Annotated[Path | None, typer.Option(help="track figure (PNG; one file: this name, several: NAME-<stem>.png)")] = None,
     focal_length: Annotated[float, typer.Option(help="lens EFL [mm] for files without K")] = 40.0,
     pixel_pitch: Annotated[float, typer.Option(help="pixel pitch [µm] for files without K")] = 4.86,
+    force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
 ) -> None:
     """Track the Sun with the Sun-E method and/or TFS; print D, α/β errors per file (+ averages)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -32,6 +33,12 @@ def benchmark(
     from sunsim.core.errors import SunsimError
     from sunsim.io.atomic import atomic_path
 
+    figures = [figure] if len(files) == 1 or figure is None else [
+        figure.with_name(f"{figure.stem}-{p.stem}{figure.suffix}") for p in files]
+    guard([(json_out, "json", "--json"), *((f, "png", "--figure") for f in figures if f is not None)],
+          [*files, telemetry, config], force)
+    number_option(focal_length, "--focal-length", gt=0)
+    number_option(pixel_pitch, "--pixel-pitch", gt=0)
     if method not in ("sun-e", "tfs", "all"):
         raise SunsimError(f"--method {method!r}: expected sun-e, tfs or all")
     if telemetry is not None and len(files) > 1:

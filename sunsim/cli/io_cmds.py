@@ -10,7 +10,7 @@ import numpy as np
 import typer
 from rich.table import Table
 
-from sunsim.cli.common import app, console, time_option, user_errors
+from sunsim.cli.common import FORCE_HELP, app, console, guard, number_option, time_option, user_errors
 
 EXPORT_FORMATS = ("npz", "aedat4", "evt3", "prophesee-hdf5", "sunsim-h5")
 
@@ -43,6 +43,7 @@ def export(
     source: Annotated[Path, typer.Argument(help="event file to convert")],
     output: Annotated[Path, typer.Option("-o", "--output", help="file to write")],
     fmt: Annotated[str | None, typer.Option("--format", help=f"one of {', '.join(EXPORT_FORMATS)} (default: from the extension)")] = None,
+    force: Annotated[bool, typer.Option(help="replace an existing file (never the source)")] = False,
 ) -> None:
     """Convert an event file to npz, AEDAT4, EVT3, Prophesee HDF5 or sunsim HDF5 (streaming where possible)."""
     from sunsim.core.errors import SunsimError
@@ -50,8 +51,33 @@ def export(
 
     if fmt is not None and fmt not in EXPORT_FORMATS:
         raise SunsimError(f"--format {fmt!r}: expected one of {', '.join(EXPORT_FORMATS)}")
+    from sunsim.io.formats.sidecar import sidecar_path
+
+    guard([(output, "events", "--output"), (sidecar_path(output), "json", "--output's ground-truth sidecar")],
+          [source, sidecar_path(source)], force)
     summary = do_export(source, output, fmt)
     console.print(f"wrote {output}: " + ", ".join(f"{k} {v}" for k, v in summary.items() if not isinstance(v, (dict, list))))
+
+
+def _check_window(src, origin_us: int, a_us: int, b_us: int) -> None:
+    """A SunsimError when the window [a, b) [µs] lies outside what the file covers (its recorded
+    start..end for sunsim files, else its first..last event)."""
+    from sunsim.core.errors import SunsimError
+
+    meta = (src.metadata or {}).get("metadata") or {}
+    stats = (src.metadata or {}).get("stats") or {}
+    if meta.get("start_s") is not None and meta.get("end_s") is not None:
+        lo, hi = int(round(float(meta["start_s"]) * 1e6)), int(round(float(meta["end_s"]) * 1e6))
+    elif stats.get("t_first_us") is not None:
+        lo, hi = int(stats["t_first_us"]), int(stats["t_last_us"]) + 1
+    else:
+        first = src.first_t_us()
+        if first is None:
+            raise SunsimError(f"{src.path}: the file holds no events")
+        lo, hi = first, None
+    if b_us <= lo or (hi is not None and a_us >= hi):
+        span = f"{(lo - origin_us) / 1e6:g} .. {(hi - origin_us) / 1e6:g} s" if hi is not None else f"from {(lo - origin_us) / 1e6:g} s"
+        raise SunsimError(f"--t0: the window {(a_us - origin_us) / 1e6:g} s + {(b_us - a_us) / 1e3:g} ms is outside the file ({span})")
 
 
 @app.command()
@@ -59,9 +85,11 @@ def export(
 def show(
     file: Annotated[Path, typer.Argument(help="event file (any supported format)")],
     output: Annotated[Path, typer.Option("-o", "--output", help="PNG to write")],
-    t0: Annotated[str, typer.Option("--t0", help="window start, e.g. '5 s' or 5 (s, from the first event)")] = "0 s",
+    t0: Annotated[str, typer.Option("--t0", help="window start, e.g. 29.5 or '29.5 s': scene time for sunsim files, "
+                                                 "time from the first event for other formats")] = "0 s",
     window: Annotated[str, typer.Option(help="accumulation time, e.g. 10ms")] = "10 ms",
     ghost_floor: Annotated[float, typer.Option(help="draw ghosts whose peak is at least this fraction of the beam")] = 1e-3,
+    force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
 ) -> None:
     """Draw an event frame (ON and OFF in two colours) with the true centroid and ghost annotations."""
     import math
@@ -70,12 +98,14 @@ def show(
     from sunsim.io.figures import plot_event_frame
     from sunsim.io.formats import open_events
 
+    guard([(output, "png", "--output")], [file], force)
     start_s, width_s = time_option(t0, "--t0"), time_option(window, "--window")
-    if width_s <= 0:
-        raise SunsimError("--window must be > 0")
+    number_option(width_s, "--window", gt=0)
+    number_option(ghost_floor, "--ghost-floor", ge=0)
     src = open_events(file)
     origin = 0 if src.format == "sunsim-h5" else (src.first_t_us() or 0)  # sunsim files: scene time
     a = origin + int(round(start_s * 1e6))
+    _check_window(src, origin, a, a + int(round(width_s * 1e6)))
     events = src.read(a, a + int(round(width_s * 1e6)))
     w, h = src.resolution
     centroid, ghosts, radius = None, [], None

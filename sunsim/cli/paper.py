@@ -10,12 +10,11 @@ from rich.console import Console
 
 from sunsim.cli.common import console, err_console
 
-REPO_SCENES = Path(__file__).resolve().parents[2] / "scenes"
-
-
 def scene_file(i: int) -> Path:
-    """The shipped scene file of Sun-E scene ``i``."""
-    return REPO_SCENES / f"sun-e-{i:02d}.toml"
+    """The shipped scene file of Sun-E scene ``i`` (:func:`sunsim.core.data.data_dir`)."""
+    from sunsim.core.data import data_dir
+
+    return data_dir("scenes") / f"sun-e-{i:02d}.toml"
 
 
 def run_paper(

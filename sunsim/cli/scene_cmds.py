@@ -11,17 +11,28 @@ from typing import Annotated, Any
 import typer
 from rich.table import Table
 
-from sunsim.cli.common import app, console, time_option, user_errors
-from sunsim.core.errors import SunsimError
+from sunsim.cli.common import (
+    FORCE_HELP,
+    app,
+    config_arg,
+    console,
+    guard,
+    number_option,
+    scene_arg,
+    scene_inputs,
+    time_option,
+    user_errors,
+)
 
 
 @app.command()
 @user_errors
 def telemetry(
-    scene: Annotated[Path, typer.Argument(help="scene TOML file, e.g. scenes/sun-e-01.toml")],
+    scene: Annotated[Path, typer.Argument(help="scene TOML file (e.g. scenes/sun-e-01.toml) or a shipped scene's name (sun-e-01)")],
     output: Annotated[Path, typer.Option("-o", "--output", help="CSV file to write")],
     plot: Annotated[Path | None, typer.Option("--plot", help="also save the sun-spot path as PNG")] = None,
     interval: Annotated[str | None, typer.Option(help="sample interval, e.g. '0.1 s' (default: the scene's)")] = None,
+    force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
 ) -> None:
     """Write the ground truth of a scene at 0.1 s: gimbal angles, α, β, centroid, sun vector."""
     from sunsim.io.telemetry_csv import write_telemetry_csv
@@ -29,12 +40,11 @@ def telemetry(
     from sunsim.scene.telemetry import sample_times
     from sunsim.scene.telemetry import telemetry as compute
 
-    sc = load_scene(scene)
+    sc = load_scene(scene_arg(scene))
+    guard([(output, "csv", "--output"), (plot, "png", "--plot")], scene_inputs(sc), force)
     step = sc.config.scene.telemetry_interval
     if interval is not None:
-        step = time_option(interval, "--interval")
-        if step <= 0:
-            raise SunsimError("--interval: must be > 0")
+        step = number_option(time_option(interval, "--interval"), "--interval", gt=0, le=sc.duration)
     tel = compute(sc, sample_times(sc.duration, step))
     cam = sc.camera
     from sunsim.core.version import __version__
@@ -71,7 +81,7 @@ def _kind(data: dict[str, Any]) -> str:
 
 @app.command()
 @user_errors
-def check(files: Annotated[list[Path], typer.Argument(help="scene, lens or sensor TOML files")]) -> None:
+def check(files: Annotated[list[Path], typer.Argument(help="scene, lens or sensor TOML files, or shipped names (sun-e-01, sun-e-40mm, imx636)")]) -> None:
     """Validate config files and print what they describe (exit 2 on the first bad file)."""
     from sunsim.config.base import read_toml
     from sunsim.config.sensor import load_sensor
@@ -81,7 +91,7 @@ def check(files: Annotated[list[Path], typer.Argument(help="scene, lens or senso
     from sunsim.scene.telemetry import telemetry as compute
 
     table = Table("file", "kind", "summary")
-    for path in files:
+    for path in map(config_arg, files):
         kind = _kind(read_toml(path))
         if kind == "scene":
             sc = load_scene(path)

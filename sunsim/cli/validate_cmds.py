@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from sunsim.cli.common import app, console, user_errors
+from sunsim.cli.common import FORCE_HELP, app, console, guard, number_option, scale_option, scene_arg, time_option, user_errors
 
 
 @app.command()
@@ -22,9 +22,12 @@ def validate(
     tolerances: Annotated[Path | None, typer.Option(help="tolerances TOML (default: validation/tolerances.toml)")] = None,
     benchmarks: Annotated[bool, typer.Option(help="also run the Sun-E and TFS methods")] = True,
     json_out: Annotated[Path | None, typer.Option("--json", help="write the comparison as JSON")] = None,
-    start: Annotated[float | None, typer.Option(help="--paper/--v2e-style, simulated scenes: start [s] (default: whole scene)")] = None,
-    duration: Annotated[float | None, typer.Option(help="--paper/--v2e-style, simulated scenes: duration [s] (default: whole scene)")] = None,
-    scale: Annotated[float, typer.Option(help="--paper/--v2e-style, simulated scenes: resolution scale (1 = 1280x720)")] = 1.0,
+    start: Annotated[str | None, typer.Option(help="--paper/--v2e-style, simulated scenes: start, e.g. 25 or '25 s' (default: whole scene)")] = None,
+    duration: Annotated[str | None, typer.Option(help="--paper/--v2e-style, simulated scenes: duration, e.g. 2 or '2 s' (default: whole scene)")] = None,
+    scale: Annotated[float, typer.Option(help="--paper/--v2e-style, simulated scenes: resolution scale, 1/64 .. 1 (1 = 1280x720: "
+                                              "the nine whole scenes take hours; 0.25 is a 16x cheaper preview)")] = 1.0,
+    no_fail: Annotated[bool, typer.Option("--no-fail", help="exit 0 even when the comparison FAILED (reports only)")] = False,
+    force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
     v2e_style: Annotated[Path | None, typer.Option("--v2e-style", metavar="SCENE.toml", help="simulate SCENE with the full physics and as the v2e-style toy (no ghosts, scatter, saturation) and compare (needs --report)")] = None,
 ) -> None:
     """Compare sequences statistic by statistic against the first (pass/fail); one file gives its
@@ -33,7 +36,15 @@ def validate(
     from sunsim.core.errors import SunsimError
     from sunsim.io.atomic import atomic_path
 
+    inputs = [*(files or []), tolerances, v2e_style]
+    guard([(json_out, "json", "--json"), (report, "dir", "--report")], inputs, force)
+    start = number_option(time_option(start, "--start"), "--start", ge=0)
+    duration = number_option(time_option(duration, "--duration"), "--duration", gt=0)
+    scale = scale_option(scale)
+    if offset is not None:
+        number_option(offset, "--offset")
     if v2e_style is not None:
+        v2e_style = scene_arg(v2e_style)
         from sunsim.experiments.v2e_style import v2e_style_comparison
         from sunsim.scene import load_scene
 
@@ -49,7 +60,12 @@ def validate(
         console.print(f"v2e-style fails: {', '.join(summary.failures)}" if summary.failures else "v2e-style passes every required check")
         return
     if paper:
+        from sunsim.cli.common import err_console
         from sunsim.cli.paper import run_paper
+
+        if scale == 1.0:
+            err_console.print("note: scenes missing from --from are simulated whole at full resolution (hours each); "
+                              "--scale 0.25 gives a 16x cheaper preview")
 
         run_paper(scenes_from, report, start, duration, scale, benchmarks, json_out)
         return
@@ -67,3 +83,5 @@ def validate(
             tmp.write_text(json.dumps(comp.to_json(), indent=1))
         console.print(f"wrote {json_out}")
     console.print("[bold green]PASSED[/]" if comp.passed else "[bold red]FAILED[/]: see the table")
+    if not comp.passed and not no_fail:
+        raise typer.Exit(1)

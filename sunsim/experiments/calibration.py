@@ -94,7 +94,9 @@ def scene1_rate(value: float, path: str | Path, resolution_scale: float = 0.25, 
         raise ValueError(f"parameter must be one of {sorted(PARAMETERS)}, got {parameter!r}")
     path = Path(path)
     if not path.is_file():
-        scene = load_scene(scene_file or Path(__file__).resolve().parents[2] / "scenes" / "sun-e-01.toml")
+        from sunsim.core.data import data_dir
+
+        scene = load_scene(scene_file or data_dir("scenes") / "sun-e-01.toml")
         kw = ({"pixel_overrides": {"dark_current": float(value)}} if parameter == "dark_current"
               else {"source_params": {"scatter_scale": float(value)}})
         simulate(scene, path, resolution_scale=resolution_scale, options=RunOptions(annotate_ghosts=False, **kw))

@@ -16,8 +16,16 @@ from pydantic import Field
 
 from sunsim.config.base import StrictModel, load_config
 
-VALIDATION_DIR = Path(__file__).resolve().parents[2] / "validation"
-"""The repository's ``validation/`` folder: shipped tolerances and the Sun-E targets."""
+def _validation_dir() -> Path:
+    from sunsim.core.data import data_dir
+
+    return data_dir("validation")
+
+
+VALIDATION_DIR = _validation_dir()
+"""The shipped ``validation/`` folder (installed package data, or the checkout's; see
+:mod:`sunsim.core.data`): tolerances and the Sun-E targets. Loaders look it up again when
+called, so that ``--data DIR`` set after import is honoured."""
 DEFAULT_TOLERANCES = VALIDATION_DIR / "tolerances.toml"
 """The default tolerances file."""
 
@@ -52,4 +60,4 @@ class Tolerances(StrictModel):
 def load_tolerances(path: str | Path | None = None) -> Tolerances:
     """Read tolerances from ``path`` (None: the shipped ``validation/tolerances.toml``);
     problems raise :class:`~sunsim.core.errors.ConfigError`."""
-    return load_config(Tolerances, DEFAULT_TOLERANCES if path is None else path)
+    return load_config(Tolerances, _validation_dir() / "tolerances.toml" if path is None else path)

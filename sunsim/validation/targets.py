@@ -105,7 +105,9 @@ class SunETargets(StrictModel):
 
 def load_targets(path: str | Path | None = None) -> SunETargets:
     """Read the targets file (None: ``validation/sun-e-targets.toml``); ConfigError on problems."""
-    return load_config(SunETargets, DEFAULT_TARGETS if path is None else path)
+    from sunsim.validation.config import _validation_dir
+
+    return load_config(SunETargets, _validation_dir() / "sun-e-targets.toml" if path is None else path)
 
 
 @dataclass(frozen=True)

@@ -104,9 +104,12 @@ def open_events(path: str | Path) -> EventSource:
     ``.chunks(n)`` and ``.read(t0_us, t1_us)``. Raises SunsimError for an unknown, damaged
     or unsupported file.
     """
-    module, name = READERS[detect_format(path)].split(":")
-    cls = getattr(importlib.import_module(module), name)
-    return cls(path)
+    fmt = detect_format(path)
+    module, name = READERS[fmt].split(":")
+    src = getattr(importlib.import_module(module), name)(path)
+    if fmt != "sunsim-h5":
+        src.attach_ground_truth()  # an export's NAME.sunsim.json: K, scale, window, telemetry
+    return src
 
 
 __all__ = ["READERS", "EventSource", "detect_format", "open_events"]

@@ -96,6 +96,36 @@ class EventSource(abc.ABC):
                 raise
             raise SunsimError(f"{self.path}: {self.format} decoder failed on this file: {exc}") from exc
 
+    def table(self, name: str) -> dict[str, np.ndarray] | None:
+        """A ground-truth table (``"telemetry"``) of the file: from its ground-truth sidecar
+        (``NAME.sunsim.json``, written by sunsim's exports), else None. Columns as arrays."""
+        truth = self.metadata.get("ground_truth_table", {}).get(name)
+        if not truth:
+            return None
+        return {k: np.asarray(v, dtype=bool if k == "on_sensor" else np.float64) for k, v in truth.items()}
+
+    def attach_ground_truth(self) -> None:
+        """Read the file's ground-truth sidecar, if any: its sunsim metadata tree becomes
+        ``metadata['metadata']`` (K, scale, window: what benchmarks and validation use), its
+        tables are served by :meth:`table`. A damaged sidecar is a SunsimError."""
+        import json
+
+        from sunsim.io.formats.sidecar import SIDECAR_FORMAT, sidecar_path
+
+        side = sidecar_path(self.path)
+        if not side.is_file():
+            return
+        try:
+            data = json.loads(side.read_text())
+        except (OSError, ValueError) as exc:
+            raise SunsimError(f"{side}: unreadable ground-truth sidecar ({exc})") from None
+        if not isinstance(data, dict) or data.get("format") != SIDECAR_FORMAT:
+            raise SunsimError(f"{side}: not a sunsim ground-truth sidecar (format {data.get('format')!r})")
+        self.metadata["metadata"] = data.get("metadata") or {}
+        self.metadata["ground_truth"] = side.name
+        self.metadata["ground_truth_table"] = {"telemetry": data.get("telemetry")} if data.get("telemetry") else {}
+        self.metadata["ground_truth_units"] = data.get("telemetry_units")
+
     def first_t_us(self) -> int | None:
         """Timestamp [µs] of the file's first event (None for an empty file); reads one event."""
         first = next((c for c in self.chunks(1) if c.size), None)

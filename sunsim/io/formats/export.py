@@ -10,6 +10,7 @@ reading its output back with a reader independent of the writer.
 from __future__ import annotations
 
 import importlib
+import json
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,7 @@ from sunsim.core.version import __version__
 from sunsim.io.atomic import atomic_path
 from sunsim.io.formats import open_events
 from sunsim.io.formats.h5tree import to_jsonable
+from sunsim.io.formats.sidecar import SIDECAR_FORMAT, sidecar_path
 
 WRITERS = {
     "npz": "sunsim.io.formats.npz:write_npz",
@@ -34,14 +36,39 @@ EXTENSIONS = {".npz": "npz", ".aedat4": "aedat4", ".raw": "evt3", ".hdf5": "prop
 """Export format implied by the destination's extension when none is given."""
 
 
+def ground_truth(src: Any) -> dict[str, Any] | None:
+    """What an export keeps of its source's ground truth (None when the source has none): the
+    sunsim metadata tree (K, pixel pitch, resolution_scale, start_s/end_s, biases, ...), the
+    telemetry table with units, and ``t_offset_us`` (0 here; an EVT 3.0 export sets it)."""
+    from sunsim.io.formats.scene_meta import sunsim_fields
+
+    meta = sunsim_fields(src.metadata)
+    tel = src.table("telemetry") if hasattr(src, "table") else None
+    if not meta and tel is None:
+        return None
+    return to_jsonable({
+        "format": SIDECAR_FORMAT, "format_version": 1, "sunsim_version": __version__,
+        "source_file": src.path.name, "source_format": src.format, "resolution": list(src.resolution),
+        "t_offset_us": 0, "metadata": meta, "telemetry": tel,
+        "telemetry_units": (src.metadata or {}).get("telemetry_units") or (src.metadata or {}).get("ground_truth_units"),
+    })
+
+
 def write_sunsim_h5(
-    chunks: Iterable[np.ndarray], dst: Path, resolution: tuple[int, int], metadata: dict[str, Any] | None = None
+    chunks: Iterable[np.ndarray], dst: Path, resolution: tuple[int, int], metadata: dict[str, Any] | None = None,
+    telemetry: dict[str, np.ndarray] | None = None,
 ) -> dict[str, Any]:
-    """Write chunks as a sunsim HDF5 file (:class:`sunsim.io.events_h5.EventWriter`)."""
+    """Write chunks as a sunsim HDF5 file (:class:`sunsim.io.events_h5.EventWriter`); the
+    source's sunsim metadata (K, scale, window) stays at the top of ``/metadata``, everything
+    else under ``/metadata/source``; ``telemetry``: the ground-truth table, if any."""
     from sunsim.io.events_h5 import EventWriter
 
-    w = EventWriter(dst, resolution, metadata={"source": metadata or {}})
+    meta = dict(metadata or {})
+    keep = {k: meta.pop(k) for k in list(meta) if k in _SUNSIM_KEYS}
+    w = EventWriter(dst, resolution, metadata={**keep, "source": meta})
     try:
+        if telemetry:
+            w.set_telemetry(telemetry)
         for ev in chunks:
             w.write(ev)
     except BaseException:
@@ -59,7 +86,10 @@ def export(
     ``format``: one of :data:`WRITERS` (default: from the extension, :data:`EXTENSIONS`);
     ``chunk_size``: events per chunk [events]. Timestamps [µs] are kept as they are, except
     that EVT 3.0 (24-bit time) stores a multiple of 2^24 µs as ``% sunsim_t_offset_us`` in its
-    header. Returns a JSON-ready summary (format, paths, n_events, resolution, writer extras).
+    header (other EVT 3.0 readers ignore that line: their times are sunsim's minus the offset).
+    Formats other than sunsim HDF5 get the source's ground truth (:func:`ground_truth`) in a
+    sidecar ``NAME.sunsim.json`` (with ``t_offset_us``), which :func:`open_events` reads back.
+    Returns a JSON-ready summary (format, paths, n_events, resolution, writer extras).
     Raises SunsimError for an unknown format or an unreadable source.
     """
     dst = Path(dst_path)
@@ -80,11 +110,37 @@ def export(
         "aedat4": {},
     }[fmt]
     resolution = src.resolution
+    truth = ground_truth(src) if fmt != "sunsim-h5" else None
+    if fmt == "sunsim-h5":
+        tel = src.table("telemetry") if hasattr(src, "table") else None
+        extra["metadata"] = to_jsonable({**provenance, **_flat(sunsim_fields_or_all(src.metadata))})
+        extra["telemetry"] = tel
     with atomic_path(dst) as tmp:
         result = writer(src.chunks(chunk_size), tmp, resolution, **extra)
+        if truth is not None:  # written before the rename, removed with it on failure
+            truth["t_offset_us"] = int(result.get("t_offset_us", 0))
+            with atomic_path(sidecar_path(dst)) as side:
+                side.write_text(json.dumps(truth, separators=(",", ":")))
+    if truth is None:
+        sidecar_path(dst).unlink(missing_ok=True)  # a stale one would describe other events
     return to_jsonable(
-        {"format": fmt, "source": str(src_path), "path": str(dst), "resolution": list(resolution), **result}
+        {"format": fmt, "source": str(src_path), "path": str(dst), "resolution": list(resolution), **result,
+         **({"ground_truth": str(sidecar_path(dst))} if truth is not None else {})}
     )
+
+
+def sunsim_fields_or_all(meta: dict[str, Any]) -> dict[str, Any]:
+    """A sunsim source's metadata tree (K, scale, window, ...) merged over its other fields."""
+    from sunsim.io.formats.scene_meta import sunsim_fields
+
+    inner = sunsim_fields(meta) if isinstance((meta or {}).get("metadata"), dict) else {}
+    return {**{k: v for k, v in (meta or {}).items() if k not in ("metadata", "stats", "config")}, **inner}
+
+
+_SUNSIM_KEYS = ("K", "pixel_pitch_mm", "focal_length_mm", "resolution_scale", "start_s", "end_s", "scene_name",
+                "sun_e_id", "alignment", "seed", "duration_s", "f_number", "biases", "bias_set", "irradiance_w_m2",
+                "solar_constants", "sensor", "temperature_c")
+"""Metadata a sunsim HDF5 export keeps at the top of ``/metadata`` (what readers of K and the window use)."""
 
 
 def _flat(meta: dict[str, Any]) -> dict[str, Any]:

@@ -25,6 +25,16 @@ class SunsimH5Source(EventSource):
     def _batches(self) -> Iterator[np.ndarray]:
         return events_h5.iter_chunks(self.path, 1 << 20)
 
+    def table(self, name: str) -> dict[str, np.ndarray] | None:
+        """The file's own ``telemetry`` / ``ghosts`` table (None when it has none)."""
+        from sunsim.core.errors import SunsimError
+
+        try:
+            cols, _ = events_h5.read_table(self.path, name)
+        except SunsimError:
+            return None
+        return cols if cols and any(np.asarray(v).size for v in cols.values()) else None
+
     def read(self, t0_us: int | None = None, t1_us: int | None = None) -> np.ndarray:
         """Events with ``t0_us <= t < t1_us`` [µs], located with the file's time index."""
         return events_h5.read_events(self.path, t0_us, t1_us)
