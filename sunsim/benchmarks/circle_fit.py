@@ -1,4 +1,5 @@
-"""Algebraic least-squares circle fit (Algorithm 1: argmin over c, r of Σ(‖pᵢ − c‖² − r²)²).
+"""Circle fits: the algebraic least squares of Algorithm 1 (argmin over c, r of Σ(‖pᵢ − c‖² − r²)²)
+and its geometric refinement.
 
 Writing ‖p − c‖² − r² = ‖p‖² − 2 p·c + (‖c‖² − r²) makes the residual linear in the unknowns
 (cx, cy, k = r² − ‖c‖²), so the minimiser is one linear least-squares solve — no iteration and
@@ -37,3 +38,48 @@ def fit_circle(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
     if not np.isfinite(r2) or r2 <= 0:
         return np.nan, np.nan, np.nan
     return float(cu + mx), float(cv + my), float(np.sqrt(r2))
+
+
+def refine_circle(
+    x: np.ndarray, y: np.ndarray, start: tuple[float, float, float], iterations: int = 10, tol: float = 1e-4
+) -> tuple[float, float, float]:
+    """Geometric least-squares circle: (cx, cy, r) [px] minimising Σ(‖pᵢ − c‖ − r)², from ``start``.
+
+    The paper fits each contour "using a least squares initialization": the algebraic fit above is
+    that initialisation, and this Gauss–Newton refinement on the orthogonal distances is the fit.
+    (The algebraic residual weights points by ≈ 2r·distance, which biases the radius of short,
+    noisy arcs low; the geometric one does not.) Each step solves the 3×3 normal equations of the
+    Jacobian [−(p − c)/‖p − c‖, −1]; iteration stops when the step is below ``tol`` [px]. Falls
+    back to ``start`` when it is not finite or a step would leave the data (a degenerate arc).
+    """
+    cx, cy, r = (float(v) for v in start)
+    x = np.asarray(x, dtype=np.float64).ravel()
+    y = np.asarray(y, dtype=np.float64).ravel()
+    if x.size < 3 or not (np.isfinite(cx) and np.isfinite(cy) and np.isfinite(r)):
+        return cx, cy, r
+    span = float(max(np.ptp(x), np.ptp(y), 1.0))
+    c0 = (cx, cy, r)
+    for _ in range(iterations):
+        dx, dy = x - cx, y - cy
+        d = np.hypot(dx, dy)
+        d = np.where(d > 1e-9, d, 1e-9)
+        res = d - r
+        jac = np.stack([-dx / d, -dy / d, -np.ones_like(d)], axis=1)
+        try:
+            step = np.linalg.solve(jac.T @ jac, -(jac.T @ res))
+        except np.linalg.LinAlgError:
+            return c0
+        cx, cy, r = cx + float(step[0]), cy + float(step[1]), r + float(step[2])
+        if not (np.isfinite(r) and 0 < r < 100 * span):
+            return c0
+        if float(np.abs(step).max()) < tol:
+            break
+    return cx, cy, abs(r)
+
+
+def fit_circle_geometric(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
+    """Algebraic fit (:func:`fit_circle`) refined geometrically (:func:`refine_circle`) [px]."""
+    start = fit_circle(x, y)
+    if not np.isfinite(start[2]):
+        return start
+    return refine_circle(x, y, start)

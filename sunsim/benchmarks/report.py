@@ -19,12 +19,12 @@ if TYPE_CHECKING:
 
 _COLUMNS: list[tuple[str, str, str]] = [
     ("D %", "detection_rate", "pct"),
+    ("D on %", "detection_rate_on_sensor", "pct"),
+    ("on Sun %", "on_sun_rate", "pct"),
     ("α err °", "alpha_error_deg", "3f"),
     ("β err °", "beta_error_deg", "2f"),
-    ("α/α_max %", "alpha_error_norm", "pct"),
-    ("β/180° %", "beta_error_norm", "pct"),
-    ("xy err px", "centroid_error_px", "2f"),
-    ("win det %", "window_detection_fraction", "pct"),
+    ("xy err px", "centroid_error_sensor_px", "2f"),
+    ("xy med px", "centroid_error_sensor_median_px", "2f"),
 ]
 
 
@@ -57,7 +57,9 @@ def result_table(result: BenchmarkResult, title: str | None = None) -> Table:
             "—" if eps is None else f"{eps / 1e6:.2f}",
             "—" if rt is None else f"{rt:.1f}",
         )
-    notes = ["D: detection rate at the telemetry samples; errors: mean absolute; ×RT: stream time / processing time"]
+    notes = ["D: detections at all 0.1 s telemetry samples (the paper's); D on: with the Sun on the sensor; "
+             "on Sun: detections within one Sun radius of the truth; α, β errors: mean absolute [deg]; "
+             "xy: centroid error in sensor (IMX636) pixels, mean and median; ×RT: stream time / processing time"]
     if result.truth is None:
         notes.append("no telemetry: synchronised metrics unavailable")
     if result.interrupted:

@@ -23,6 +23,7 @@ import numpy as np
 
 from sunsim.benchmarks.config import BenchmarkConfig
 from sunsim.benchmarks.metrics import GroundTruth, Metrics, compute_metrics
+from sunsim.benchmarks.scale import camera_sun_radius_px
 from sunsim.benchmarks.sun_e import SunETracker
 from sunsim.benchmarks.tfs import TFSTracker
 from sunsim.benchmarks.track import Track, TrackBuilder, Tracker
@@ -30,8 +31,11 @@ from sunsim.events.stream.windows import Window, Windower
 from sunsim.scene.camera import CameraModel
 
 TRACKERS: dict[str, Callable[[CameraModel, BenchmarkConfig], Tracker]] = {
-    "sun-e": lambda cam, cfg: SunETracker(cam.width, cam.height, cfg.sun_e),
-    "tfs": lambda cam, cfg: TFSTracker(cam.width, cam.height, cfg.tfs),
+    "sun-e": lambda cam, cfg: SunETracker(
+        cam.width, cam.height, cfg.sun_e, camera_sun_radius_px(cam, cfg.sun_e.sun_angular_radius_deg)
+    ),
+    "tfs": lambda cam, cfg: TFSTracker(cam.width, cam.height, cfg.tfs,
+                                       camera_sun_radius_px(cam, cfg.sun_e.sun_angular_radius_deg)),
 }
 """Registered methods by name (the CLI's ``--method``; ``all`` means every one)."""
 
@@ -71,6 +75,8 @@ class BenchmarkResult:
     windowing_s: float
     """Time spent reading chunks and splitting them into windows [s] (shared by all methods)."""
     interrupted: bool = False
+    sun_radius_px: float = float("nan")
+    """R [px], the radius of the Sun's image from K: the unit of the methods' lengths."""
 
     def timing(self, name: str | None = None) -> dict[str, float | None]:
         """Wall time [s] of method ``name`` (None: all methods together) plus the shared windowing,
@@ -92,7 +98,9 @@ class BenchmarkResult:
             "stream_duration_s": self.stream_duration_s,
             "telemetry": self.truth is not None,
             "interrupted": self.interrupted,
-            "units": {"t": "s", "x": "px", "y": "px", "r": "px", "angles": "deg", "norm": "fraction of full scale"},
+            "units": {"t": "s", "x": "px", "y": "px", "r": "px", "angles": "deg",
+                      "sensor_px": "full-resolution IMX636 pixels (4.86 µm)"},
+            "sun_radius_px": self.sun_radius_px,
             "config": self.config.model_dump(mode="json"),
             "timing_all": self.timing(),
             "methods": {},
@@ -128,6 +136,8 @@ class BenchmarkRunner:
         """Time spent splitting chunks into windows [s]."""
         self.wall_s = {n: 0.0 for n in self.methods}
         """Time spent in each tracker [s]."""
+        self.sun_radius_px = camera_sun_radius_px(camera, self.config.sun_e.sun_angular_radius_deg)
+        """R [px], the radius of the Sun's image (from K)."""
         self._windower = Windower(self.config.window_us, start_us)
         self._trackers = {n: TRACKERS[n](camera, self.config) for n in self.methods}
         self._builders: dict[str, TrackBuilder] = {}
@@ -183,7 +193,8 @@ class BenchmarkRunner:
             for col in (builder.detected, builder.x, builder.y, builder.r):
                 del col[n:]  # an interrupt may have cut a window short for the later methods
             track = builder.build(self.camera)
-            out[name] = MethodResult(name, track, compute_metrics(track, truth, self.camera), self.wall_s[name])
+            metrics = compute_metrics(track, truth, self.camera, beta=self.config.beta, sun_radius_px=self.sun_radius_px)
+            out[name] = MethodResult(name, track, metrics, self.wall_s[name])
         return BenchmarkResult(
             methods=out,
             config=self.config,
@@ -193,6 +204,7 @@ class BenchmarkRunner:
             stream_duration_s=n * self.config.window,
             windowing_s=self.windowing_s,
             interrupted=interrupted,
+            sun_radius_px=self.sun_radius_px,
         )
 
 

@@ -161,3 +161,53 @@ def moving_ring_truth(
         "t": t, "x": x, "y": y, "alpha": alpha, "beta": beta,
         "sun_x": v[:, 0], "sun_y": v[:, 1], "sun_z": v[:, 2], "on_sensor": cam.on_sensor(x, y),
     }
+
+
+def scripted_windows(
+    seed: int,
+    centres: np.ndarray,
+    radius: float,
+    sun_events: np.ndarray | int,
+    ghosts: tuple[tuple[float, float, float, int], ...] = (),
+    noise: int = 1000,
+    sensor: tuple[int, int] = (1280, 720),
+    window_us: int = 10_000,
+) -> list[np.ndarray]:
+    """One sorted event array per window k = 0 … len(centres) − 1, covering [k·w, (k+1)·w) [µs].
+
+    ``centres`` (N, 2) [px]: the Sun's ring centre per window (NaN: the Sun is away; centres off
+    the sensor give the on-sensor part of the ring); ``sun_events``: its events per window (one
+    number or one per window); ``ghosts``: fixed rings (x, y, radius [px], events per window);
+    ``noise``: uniform background events per window. A stand-in for the Sun entering, leaving
+    and coming back with ghosts present, not a simulation of the optics.
+    """
+    rng = np.random.default_rng(seed)
+    centres = np.asarray(centres, dtype=np.float64).reshape(-1, 2)
+    n_sun = np.broadcast_to(np.asarray(sun_events, dtype=np.int64), (centres.shape[0],))
+    out = []
+    for k, (cx, cy) in enumerate(centres):
+        span = (k * window_us, (k + 1) * window_us)
+        parts = [noise_events(rng, noise, span, sensor)]
+        parts += [ring_events(rng, (gx, gy), gr, gn, span, sensor) for gx, gy, gr, gn in ghosts]
+        if np.isfinite(cx) and np.isfinite(cy):
+            parts.append(ring_events(rng, (cx, cy), radius, int(n_sun[k]), span, sensor))
+        out.append(merge_events(*parts))
+    return out
+
+
+def bin_events(events: np.ndarray, factor: int) -> np.ndarray:
+    """The same events on a sensor binned ``factor`` × ``factor`` (x, y → x // f, y // f)."""
+    out = events.copy()
+    out["x"] //= factor
+    out["y"] //= factor
+    return out
+
+
+def binned_camera(camera: CameraModel, factor: int) -> CameraModel:
+    """The camera of a sensor binned ``factor`` × ``factor``: pitch × f, the principal point moved
+    to binned pixel coordinates ((c + 0.5)/f − 0.5), the same lens."""
+    from dataclasses import replace
+
+    return replace(camera, width=camera.width // factor, height=camera.height // factor,
+                   pixel_pitch_mm=camera.pixel_pitch_mm * factor,
+                   cx=(camera.cx + 0.5) / factor - 0.5, cy=(camera.cy + 0.5) / factor - 0.5)

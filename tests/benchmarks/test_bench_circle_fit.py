@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sunsim.benchmarks.circle_fit import fit_circle
+from sunsim.benchmarks.circle_fit import fit_circle, fit_circle_geometric, refine_circle
 
 
 def test_exact_circle_points():
@@ -53,3 +53,26 @@ def test_pixel_rounded_ring_subpixel(cx, cy, r, seed):
     fx, fy, fr = fit_circle(np.rint(cx + r * np.cos(th)), np.rint(cy + r * np.sin(th)))
     assert math.hypot(fx - cx, fy - cy) < 0.3
     assert abs(fr - r) < 0.3
+
+
+def test_geometric_refinement_beats_the_algebraic_fit_on_a_short_noisy_arc():
+    """A 60° arc with σ = 1 px radial noise: the algebraic fit shrinks the radius and pulls the
+    centre towards the arc; the geometric refinement removes most of that bias (mean over 200)."""
+    rng = np.random.default_rng(21)
+    alg, geo = [], []
+    for _ in range(200):
+        th = rng.uniform(0.0, np.pi / 3, 120)
+        rr = 40.0 + rng.standard_normal(th.size)
+        x, y = 500 + rr * np.cos(th), 300 + rr * np.sin(th)
+        alg.append(fit_circle(x, y)[2] - 40.0)
+        geo.append(fit_circle_geometric(x, y)[2] - 40.0)
+    assert np.mean(alg) < -0.5
+    assert abs(np.mean(geo)) < 0.5 * abs(np.mean(alg))
+
+
+def test_refinement_of_exact_points_and_degenerate_start():
+    th = np.linspace(0.0, 2.0, 50)
+    x, y = 10.0 + 25.0 * np.cos(th), -3.0 + 25.0 * np.sin(th)
+    assert refine_circle(x, y, (12.0, -1.0, 20.0)) == pytest.approx((10.0, -3.0, 25.0), abs=1e-6)
+    assert all(math.isnan(v) for v in fit_circle_geometric([1.0, 2.0], [1.0, 2.0]))
+    assert math.isnan(refine_circle(x, y, (math.nan, 0.0, 1.0))[0])  # a NaN start comes back unchanged

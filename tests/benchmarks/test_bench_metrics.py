@@ -13,6 +13,7 @@ from sunsim.benchmarks.metrics import (
     Metrics,
     average_metrics,
     compute_metrics,
+    beta_eq2,
     max_latitude_deg,
     wrap_deg,
 )
@@ -54,25 +55,46 @@ def test_hand_computed_metrics():
         alpha=[1.5, NAN, 0.5, 1.0],
         beta=[-179.0, 0.0, 178.0, 179.0],
     )
-    m = compute_metrics(track, TRUTH, CAM)
+    m = compute_metrics(track, TRUTH, CAM, sun_radius_px=4.0)
     assert (m.windows, m.samples, m.eligible, m.detected) == (4, 4, 4, 3)
-    assert m.detection_rate == pytest.approx(0.75)
+    assert m.detection_rate == pytest.approx(0.75) and m.detection_rate_on_sensor == pytest.approx(0.75)
     assert m.window_detection_fraction == pytest.approx(0.75)
     assert m.alpha_error_deg == pytest.approx((0.5 + 0.5 + 0.0) / 3)
     assert m.beta_error_deg == pytest.approx((2.0 + 1.0 + 0.0) / 3)  # −179 vs 179 is 2°, wrapped
     assert m.centroid_error_px == pytest.approx((5.0 + 0.0 + 1.0) / 3)
+    assert m.centroid_error_median_px == pytest.approx(1.0)
+    assert m.on_sun_rate == pytest.approx(2 / 4)  # the 5-px miss is beyond R = 4 px
+    # CAM's pixels are 10 µm: 10/4.86 IMX636 pixels each
+    assert m.centroid_error_sensor_px == pytest.approx(m.centroid_error_px * 0.01 / 0.00486)
     alpha_max = math.degrees(math.atan(50 * math.sqrt(2) / 100))
     assert max_latitude_deg(CAM) == pytest.approx(alpha_max)
-    assert m.alpha_error_norm == pytest.approx((1 / 3) / alpha_max)
-    assert m.beta_error_norm == pytest.approx(1.0 / 180.0)
+
+
+def test_beta_by_eq2_as_written():
+    """β of eq. 2 is arctan(Δy/Δx): 179° and −179° (left of the axis) become −1° and 1°, and
+    the difference is not wrapped; atan2 and eq. 2 agree right of the axis."""
+    assert beta_eq2(np.array([179.0, -179.0, 45.0, 135.0, -90.0])).tolist() == [-1.0, 1.0, 45.0, -45.0, -90.0]
+    track = _track([True, True], [10.0, 10.0], [20.0, 20.0], [1.0, 1.0], [-179.0, 100.0])
+    truth = dict(TRUTH, beta=np.full(5, 179.0))
+    a = compute_metrics(track, truth, CAM)
+    e = compute_metrics(track, truth, CAM, beta="eq2")
+    assert a.beta_error_deg == pytest.approx((2.0 + 79.0) / 2)
+    assert e.beta_error_deg == pytest.approx((2.0 + 79.0) / 2)  # |1 − (−1)|, |−80 − (−1)|
+    right = compute_metrics(_track([True], [10.0], [20.0], [1.0], [44.0]), dict(TRUTH, beta=np.full(5, 45.0)), CAM,
+                            beta="eq2")
+    assert right.beta_error_deg == pytest.approx(1.0) and e.beta == "eq2"
+    with pytest.raises(ValueError, match="beta"):
+        compute_metrics(track, truth, CAM, beta="atan")
 
 
 def test_off_sensor_samples_are_not_eligible():
     truth = dict(TRUTH, on_sensor=np.array([False, True, False, True, True]))
     track = _track([True, False, False, True, True], [10] * 5, [20] * 5, [1] * 5, [179] * 5)
     m = compute_metrics(track, truth, CAM)
-    assert (m.samples, m.eligible, m.detected) == (5, 3, 2)
-    assert m.detection_rate == pytest.approx(2 / 3)
+    assert (m.samples, m.eligible, m.detected, m.detected_on_sensor) == (5, 3, 3, 2)
+    assert m.detection_rate == pytest.approx(3 / 5)  # the paper's D counts detections with the Sun away
+    assert m.detection_rate_on_sensor == pytest.approx(2 / 3)
+    assert m.on_sun_rate == pytest.approx(2 / 3)
     assert m.centroid_error_px == 0.0
 
 

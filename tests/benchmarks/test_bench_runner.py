@@ -43,7 +43,8 @@ def test_both_methods_track_the_ring(result):
     assert result.methods["sun-e"].track.t.size == 100
     assert sun_e.eligible == 10  # samples 0.0 … 0.9 s; the one at 1.0 s is past the last window
     assert sun_e.detection_rate == 1.0 and tfs.detection_rate == 1.0
-    assert sun_e.centroid_error_px < 0.3
+    assert sun_e.centroid_error_px < 0.6  # a sparse ring: 1.4 ON events per rim pixel
+    assert sun_e.on_sun_rate == 1.0 and sun_e.detection_rate_on_sensor == 1.0
     assert tfs.centroid_error_px < 3.0
     assert sun_e.alpha_error_deg < 0.01 and sun_e.beta_error_deg < 1.0
     assert result.n_events == sum(c.size for c in moving_ring_stream(DURATION, rate=210_000, camera=CAM, chunk=0.13, seed=3))
@@ -111,7 +112,9 @@ def test_method_names():
 
 def test_config_defaults_file_and_errors(tmp_path):
     cfg = BenchmarkConfig()
-    assert cfg.window_us == 10_000 and cfg.sun_e.epsilon == 0.5 and cfg.tfs.top_pixels == 256
+    assert cfg.window_us == 10_000 and cfg.sun_e.epsilon == 0.5 and cfg.tfs.top_pixels == 0.175
+    assert cfg.tfs.min_pixel_events == 1 and cfg.beta == "atan2"  # the paper's TFS and sunsim's β
+    assert cfg.with_options(beta="eq2").beta == "eq2"
     assert cfg.with_window("5 ms").window_us == 5_000
     good = tmp_path / "bench.toml"
     good.write_text('window = "20 ms"\n[sun_e]\ngamma = 0.001\n[sun_e.kalman]\nmeasurement_noise = 2.0\n[tfs]\npolarity = "on"\n')

@@ -53,7 +53,8 @@ def test_partial_arc_at_sensor_edge():
 
 
 def test_central_suppression_prefers_ring_over_filled_disk():
-    """A bright filled disk has more arc events than the ring; only λ·ρ_center rejects it."""
+    """A bright filled disk has more arc events than the ring; only λ·ρ_center rejects it, and
+    sunsim's Sun-like start (empty centre) never starts on it."""
     rng = np.random.default_rng(3)
     ev = merge_events(
         ring_events(rng, (300.0, 300.0), 38, 3000),
@@ -62,11 +63,14 @@ def test_central_suppression_prefers_ring_over_filled_disk():
     )
     est = _detect(ev)
     assert math.hypot(est.x - 300.0, est.y - 300.0) < 1.0
-    without = _detect(ev, SunEConfig(suppression=0.0))
-    assert math.hypot(without.x - 900.0, without.y - 400.0) < 5.0
     cands = SunETracker(W, H).candidates_of(ev)
     disk = min(cands, key=lambda c: math.hypot(c.cx - 900, c.cy - 400))
-    assert disk.centre_count > disk.arc_count and not disk.accepted
+    assert disk.centre_count > disk.arc_count and not disk.valid and not disk.sun_like
+    free = SunETracker(W, H, SunEConfig(suppression=0.0)).candidates_of(ev)
+    best = max(free, key=lambda c: c.raw_score)  # without λ the disk scores highest ...
+    assert math.hypot(best.cx - 900, best.cy - 400) < 5.0 and best.valid and not best.sun_like
+    without = _detect(ev, SunEConfig(suppression=0.0))  # ... but is not Sun-like
+    assert math.hypot(without.x - 300.0, without.y - 300.0) < 1.0
 
 
 def test_no_events_or_noise_only_gives_no_detection():
@@ -95,21 +99,51 @@ def test_tracks_moving_ring_and_learns_velocity():
     assert tr.kalman.x[2] == pytest.approx(100.0, abs=10.0)  # 1 px per 10 ms = 100 px/s
 
 
-def test_kalman_gating_rejects_a_jump_then_reacquires():
+def test_innovation_gate_rejects_a_jump_then_reacquires():
+    """The ring jumps 200 px (≈ 5 R): outside the innovation gate, the filter coasts on its
+    prediction until the Sun-like challenger has won ``reacquire_wins`` consecutive windows."""
     rng = np.random.default_rng(6)
-    config = SunEConfig(reacquire_after=10)
+    config = SunEConfig(reacquire_wins=3)
     tr = SunETracker(W, H, config)
     for k in range(30):
         tr.step(_window(_moving(rng, k, jump_at=30), k))
-    for k in range(30, 39):  # the ring jumps 200 px: far outside the ~48 px consistency gate
+    assert tr.starts == 1
+    for k in range(30, 32):
         est = tr.step(_window(_moving(rng, k, jump_at=30), k))
         assert not est.detected
         assert abs(est.x - (200.0 + k)) < 1.0  # the filter coasts on its prediction
-        assert any(c.consistency < config.min_consistency for c in tr.candidates)
-    est = tr.step(_window(_moving(rng, 39, jump_at=30), 39))  # 10th miss: the filter is dropped
-    assert not est.detected and math.isnan(est.x)
-    est = tr.step(_window(_moving(rng, 40, jump_at=30), 40))
-    assert est.detected and abs(est.x - (400.0 + 40)) < 0.5
+        assert any(c.sun_like and not c.gated and c.mahalanobis > config.gate for c in tr.candidates)
+        assert tr.wins == k - 29
+    est = tr.step(_window(_moving(rng, 32, jump_at=30), 32))  # third consecutive win: re-initialised
+    assert est.detected and abs(est.x - (400.0 + 32)) < 0.5 and tr.starts == 2
+    for k in range(33, 40):
+        est = tr.step(_window(_moving(rng, k, jump_at=30), k))
+        assert est.detected and abs(est.x - (400.0 + k)) < 0.5
+
+
+def test_track_dropped_after_misses():
+    rng = np.random.default_rng(16)
+    tr = SunETracker(W, H, SunEConfig(drop_after=5))
+    for k in range(10):
+        tr.step(_window(_moving(rng, k), k))
+    for k in range(10, 14):
+        est = tr.step(_window(noise_events(rng, 800, (k * 10_000, (k + 1) * 10_000)), k))
+        assert not est.detected and math.isfinite(est.x)
+    est = tr.step(_window(noise_events(rng, 800, (140_000, 150_000)), 14))
+    assert not est.detected and math.isnan(est.x) and not tr.kalman.initialised
+
+
+def test_gate_is_the_innovation_covariance():
+    """The Mahalanobis distance of a candidate uses S = P_xy + σ² (σ = 0.04 R, ≥ 1 px)."""
+    kf = ConstantVelocityKalman(SunEConfig().kalman, scale=38.0)
+    kf.initialise((100.0, 100.0))
+    s = kf.innovation_covariance()
+    assert s == pytest.approx(np.eye(2) * 2 * (0.04 * 38.0) ** 2)
+    assert kf.mahalanobis((100.0 + math.sqrt(2) * 0.04 * 38.0 * 3, 100.0)) == pytest.approx(3.0)
+    kf.predict(0.5)  # coasting: the gate widens
+    assert kf.mahalanobis((110.0, 100.0)) < 3.0
+    tiny = ConstantVelocityKalman(SunEConfig().kalman, scale=5.0)
+    assert tiny.sigma_z == 1.0  # pixel floor
 
 
 def test_density_threshold_gates_candidates():
@@ -132,12 +166,19 @@ def test_scores_follow_equations_6_to_9():
     extra["y"] = [400, 400, 400, 401] + [400, 400, 430, 370, 400, 400, 431, 369] + [400, 400]
     ev = merge_events(ring, extra)
     tr = SunETracker(W, H)
-    (best,) = [c for c in tr.candidates_of(ev) if c.accepted and abs(c.r - 30) < 1.5][:1]
+    (best,) = [c for c in tr.candidates_of(ev) if c.valid and abs(c.r - 30) < 1.5][:1]
     d = np.hypot(ev["x"] - best.cx, ev["y"] - best.cy)
+    delta = tr.geometry.arc_width
+    assert delta == pytest.approx(0.08 * tr.geometry.sun_radius)
     assert best.density == pytest.approx(np.mean(d <= best.r))
     assert best.centre_count == np.count_nonzero(d <= 0.5 * best.r) == 4
-    assert best.arc_count == np.count_nonzero(np.abs(d - best.r) <= 3.0)
-    assert best.score == pytest.approx(best.arc_count - best.centre_count)
+    assert best.arc_count == np.count_nonzero(np.abs(d - best.r) <= delta)
+    assert best.score == pytest.approx(best.arc_count - best.centre_count)  # p = 1 without a state
+    tr.step(_window(ev))  # with a state, S_j = (ρ_arc − λ ρ_center) · exp(−γ (δ_j/R)²)
+    moved = [c for c in tr.candidates_of(ev) if c.valid and abs(c.r - 30) < 1.5][0]
+    px, py = tr.kalman.position
+    dist2 = ((moved.cx - px) ** 2 + (moved.cy - py) ** 2) / tr.geometry.sun_radius**2
+    assert moved.score == pytest.approx(moved.raw_score * math.exp(-3.0 * dist2))
 
 
 def test_constant_velocity_kalman():

@@ -40,11 +40,16 @@ def test_ignores_a_fainter_ghost():
 
 
 def test_noise_only_and_sparse_windows_have_no_detection():
+    """With sunsim's per-pixel threshold (2 events) noise gives no circle; the paper's TFS (every
+    pixel with an event is active, the default) may find one in pure noise."""
     rng = np.random.default_rng(12)
+    two = TFSConfig(min_pixel_events=2)
     for n in (10, 1500, 20_000):
-        assert not _step(merge_events(noise_events(rng, n))).detected
+        assert not _step(merge_events(noise_events(rng, n)), two).detected
     est = _step(merge_events(noise_events(rng, 10)))
     assert math.isnan(est.x)
+    assert TFSConfig().min_pixel_events == 1
+    assert _step(merge_events(noise_events(np.random.default_rng(12), 1500))).detected  # the paper's TFS
 
 
 def test_on_polarity_option():
