@@ -8,7 +8,15 @@ from typing import Annotated
 
 import typer
 
-from sunsim.cli.common import app, console, err_console, user_errors
+from sunsim.cli.common import (
+    FORCE_HELP,
+    app,
+    console,
+    err_console,
+    guard,
+    number_option,
+    user_errors,
+)
 
 
 def _v2e_options(run_input: str, dtype, scale: float, gain: float, dark: float, **given: float | None) -> dict:
@@ -55,7 +63,7 @@ def events(
                                                              "pixel in the dark [Hz]", rich_help_panel="v2e options")] = None,
     refractory_period: Annotated[float | None, typer.Option("--refractory-period", help="v2e: refractory period [s]",
                                                             rich_help_panel="v2e options")] = None,
-    force: Annotated[bool, typer.Option(help="replace an existing output file")] = False,
+    force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
 ) -> None:
     """Run sunsim's IMX636 pixel model on frames (v2e-style input) into a sunsim HDF5 event file."""
     from rich.progress import (
@@ -66,25 +74,26 @@ def events(
         TimeRemainingColumn,
     )
 
-    from sunsim.core.errors import SunsimError
+    from sunsim.core.data import find_config
     from sunsim.events.biases import pixel_params_from
     from sunsim.io.events_h5 import EventWriter
     from sunsim.io.frames_in import open_frames
-    from sunsim.io.guard import check_output
     from sunsim.pipeline.frames import (
-        DEFAULT_SENSOR,
+        default_sensor,
         events_from_frames,
         sensor_and_bias,
     )
     from sunsim.pipeline.options import RunOptions
 
-    check_output(output, [source, times, sensor], force=force, kind="events")
+    sensor_file = find_config(sensor, "sensors") if sensor is not None else default_sensor()
+    guard([(output, "events", "--output")], [source, times, sensor_file], force=force)
+    number_option(fps, "--fps", gt=0)
+    number_option(scale, "--scale", gt=0)
+    number_option(static_tolerance, "--static-tolerance", ge=0)
     frames = open_frames(source)
     run_input = input or ("irradiance" if frames.kind in ("npy", "npz", "hdf5") else "luminance")
     cfg, bias, pitch, _, _ = sensor_and_bias(sensor, bias_set)
     unit = pixel_params_from(cfg, bias, 1, 1, pitch)
-    if static_tolerance is not None and not static_tolerance >= 0:
-        raise SunsimError(f"--static-tolerance must be >= 0, got {static_tolerance}")
     given = {"pos_thres": pos_thres, "neg_thres": neg_thres, "sigma_thres": sigma_thres, "cutoff_hz": cutoff_hz,
              "leak_rate_hz": leak_rate_hz, "shot_noise_rate_hz": shot_noise_rate_hz, "refractory_period_s": refractory_period}
     overrides = _v2e_options(run_input, frames.dtype, scale, unit.gain, unit.dark_current, **given)
@@ -96,8 +105,7 @@ def events(
     span = run.t_end - run.t_start
     writer = EventWriter(output, (run.width, run.height), metadata=meta, duration_s=span)
     try:
-        sensor_file = Path(sensor) if sensor is not None else DEFAULT_SENSOR
-        if sensor_file.is_file():
+        if sensor_file is not None and sensor_file.is_file():
             writer.set_config(sensor=sensor_file.read_text())
         with Progress(TextColumn(f"[bold]{source.name}[/]"), BarColumn(), TextColumn("{task.fields[frames]:,}/{task.fields[n]:,} frames"),
                       TextColumn("{task.fields[events]:,} events"), TimeElapsedColumn(), TimeRemainingColumn(),

@@ -48,8 +48,20 @@ from sunsim.pipeline.events import event_simulator, with_overrides
 from sunsim.pipeline.options import RunOptions
 
 FITS = ("sensor", "resize", "frames")
-DEFAULT_SENSOR = Path(__file__).resolve().parents[2] / "sensors" / "imx636.toml"
-"""The sensor file used when none is given (the built-in IMX636 defaults if it is absent)."""
+DEFAULT_SENSOR_NAME = "imx636.toml"
+"""The shipped sensor file used when none is given (:func:`default_sensor`)."""
+
+
+def default_sensor() -> Path | None:
+    """The shipped IMX636 sensor file (:func:`sunsim.core.data.data_dir`), None when no data
+    root is found (then the built-in IMX636 defaults are used)."""
+    from sunsim.core.data import data_dir
+
+    try:
+        path = data_dir("sensors") / DEFAULT_SENSOR_NAME
+    except SunsimError:
+        return None
+    return path if path.is_file() else None
 
 
 class FrameIrradiance:
@@ -107,12 +119,14 @@ class FrameIrradiance:
 
 def sensor_and_bias(sensor: Any = None, bias_set: str | BiasSet = "default") -> tuple[PixelConfig, BiasSet, float, tuple[int, int], str]:
     """(pixel config, bias set, pixel pitch [m], sensor (width, height) [px], name) of a sensor
-    file path, a loaded :class:`SensorConfig`, or None (:data:`DEFAULT_SENSOR`, else the built-in
-    IMX636 defaults)."""
-    if sensor is None and DEFAULT_SENSOR.is_file():
-        sensor = DEFAULT_SENSOR
+    file (a path or a shipped name), a loaded :class:`SensorConfig`, or None (:func:`default_sensor`,
+    else the built-in IMX636 defaults)."""
+    from sunsim.core.data import find_config
+
+    if sensor is None:
+        sensor = default_sensor()
     if isinstance(sensor, (str, Path)):
-        sensor = load_sensor(sensor)
+        sensor = load_sensor(find_config(sensor, "sensors"))
     if sensor is None:
         if not (isinstance(bias_set, BiasSet) or bias_set == "default"):
             raise SunsimError(f"bias set {bias_set!r}: the built-in IMX636 defaults have only 'default'")
