@@ -14,7 +14,8 @@ The stage order, lowest first (a module may import its own stage and any stage b
     validation  comparisons, the paper's targets, the report
     experiments sweeps, calibration, the v2e-style comparison (they drive the pipeline)
     cli         the command line
-    api         ``sunsim/__init__.py``: the scripting API re-exports (lazily) from every stage
+    api         ``sunsim/__init__.py``: the scripting API re-exports (lazily) from every stage;
+                ``sunsim/__main__.py`` (``python -m sunsim``)
 
 The lens model sits below the scene because a Scene holds its lens; the renderer receives a
 Scene object and imports nothing of the scene stage. Imports inside ``if TYPE_CHECKING:`` are
