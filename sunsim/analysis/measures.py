@@ -158,8 +158,8 @@ def _benchmarks(st: Stats) -> dict[str, Measure]:
         for metric, (unit, _) in BENCH_METRICS.items():
             v = finite(getattr(m, metric))
             sigma, how, n = None, "none", int(m.windows)
-            if metric == "detection_rate" and v is not None and m.eligible:
-                sigma, how, n = math.sqrt(v * (1 - v) / m.eligible), "binomial", int(m.eligible)
+            if metric == "detection_rate" and v is not None and m.samples:  # the paper's D: all samples
+                sigma, how, n = math.sqrt(v * (1 - v) / m.samples), "binomial", int(m.samples)
             if v is not None:  # metrics against telemetry are absent without it
                 out[f"bench_{method}_{metric}"] = Measure(v, sigma, unit, how, n)
     return out

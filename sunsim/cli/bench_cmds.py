@@ -24,6 +24,7 @@ def benchmark(
     focal_length: Annotated[float, typer.Option(help="lens EFL [mm] for files without K")] = 40.0,
     pixel_pitch: Annotated[float, typer.Option(help="pixel pitch [µm] for files without K")] = 4.86,
     force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
+    beta: Annotated[str | None, typer.Option(help="β of the metrics: atan2 | eq2 (the paper's eq. 2 as written; default: the config's, atan2)")] = None,
 ) -> None:
     """Track the Sun with the Sun-E method and/or TFS; print D, α/β errors per file (+ averages)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -48,6 +49,10 @@ def benchmark(
         cfg = cfg.with_window(window)
     except ValueError as exc:
         raise SunsimError(f"--window: {exc}") from None
+    if beta is not None:
+        if beta not in ("atan2", "eq2"):
+            raise SunsimError(f"--beta {beta!r}: expected atan2 or eq2")
+        cfg = cfg.with_options(beta=beta)
     results, out_json = [], {}
     for path in files:
         with Progress(TextColumn(f"{path.name}"), BarColumn(), TextColumn("{task.fields[t]:.1f} s"), TimeRemainingColumn(), console=err_console, transient=True) as bar:
