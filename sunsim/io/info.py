@@ -27,6 +27,7 @@ def info(path: str | Path, chunk_size: int = 1_000_000) -> dict[str, Any]:
     meta = dict(src.metadata)
     stored = meta.get("stats", {}) if src.format == "sunsim-h5" and meta.get("complete") else {}
     if stored:
+        src.verify_sorted()  # the stored flag is what the writer saw; check what the file holds
         meta["stats"] = {k: v for k, v in stored.items() if k != "rate"}
         summary = {
             k: stored.get(k)

@@ -115,7 +115,9 @@ def export(
         tel = src.table("telemetry") if hasattr(src, "table") else None
         extra["metadata"] = to_jsonable({**provenance, **_flat(sunsim_fields_or_all(src.metadata))})
         extra["telemetry"] = tel
-    with atomic_path(dst) as tmp:
+    from sunsim.io.lock import OutputLock
+
+    with OutputLock(dst), atomic_path(dst) as tmp:  # the lock: no other sunsim writer of dst meanwhile
         result = writer(src.chunks(chunk_size), tmp, resolution, **extra)
         if truth is not None:  # written before the rename, removed with it on failure
             truth["t_offset_us"] = int(result.get("t_offset_us", 0))

@@ -116,8 +116,21 @@ class RawSource(EventSource):
                 "convert with Metavision's metavision_file_to_hdf5 or record in EVT 3.0"
             )
         self.format = enc
-        self._offset = int(fields.get("sunsim_t_offset_us", "0") or 0)
-        super().__init__(path, header_resolution(fields), {"header": fields, "encoding": enc})
+        try:
+            self._offset = int(fields.get("sunsim_t_offset_us", "0") or 0)
+        except ValueError:
+            raise SunsimError(f"{path}: header line 'sunsim_t_offset_us {fields['sunsim_t_offset_us']}' is not an integer") from None
+        if "geometry" in fields and parse_geometry(fields["geometry"]) is None:
+            raise SunsimError(f"{path}: header 'geometry {fields['geometry']}' is not WIDTHxHEIGHT (e.g. 1280x720)")
+        meta: dict[str, Any] = {"header": fields, "encoding": enc}
+        trailing = (Path(path).stat().st_size - self._body) % 4  # EVT 2.0 and 3.0: 32- / 16-bit words
+        if enc == "evt2" and trailing:
+            import warnings
+
+            meta["truncated"] = True
+            warnings.warn(f"{path}: EVT 2.0 data ends inside a 32-bit word ({trailing} trailing bytes ignored): "
+                          "the file is truncated", stacklevel=2)
+        super().__init__(path, header_resolution(fields), meta)
 
     def _batches(self) -> Iterator[np.ndarray]:
         if self.format == "evt3":
