@@ -137,8 +137,31 @@ def _tube(radius: float, z0: float, z1: float, sectors: int, phi_range: float, r
     return v, np.asarray(f, dtype=np.uint32)
 
 
+def half_mesh(v: NDArray[np.float64], f: NDArray[np.uint32]) -> tuple[NDArray[np.float64], NDArray[np.uint32]]:
+    """The triangles of a mesh with every vertex at y ≥ 0 (a cut-away of a closed part)."""
+    keep = np.all(v[f][:, :, 1] >= -1e-9, axis=1)
+    return v, f[keep]
+
+
+def mechanics_shapes(lens, stop_radius_mm: float, spec=None, *, sectors: int = 192, cutaway: bool = False) -> dict:
+    """Mesh shapes ``mech_<part>`` of the lens mechanics (:func:`sunsim.optics.mechanics.lens_parts`)
+    with the finish's BSDF (``spec``: a :class:`~sunsim.optics.mechanics.MechanicsSpec`, default the
+    lens file's or the documented defaults)."""
+    from sunsim.optics.mechanics import finish_bsdf, lens_parts, mechanics_of
+
+    spec = spec or mechanics_of(lens)
+    bsdf = finish_bsdf(spec.finish)
+    out = {}
+    for part in lens_parts(lens, stop_radius_mm, spec, sectors=sectors):
+        v, f = half_mesh(part.vertices, part.faces) if cutaway else (part.vertices, part.faces)
+        if len(f):
+            out[f"mech_{part.name}"] = _mesh(f"mech_{part.name}", v, f, None, bsdf)
+    return out
+
+
 def scene_dict(lens, stop_radius_mm: float | None = None, *, rings: int = 48, sectors: int = 192,
-               cutaway: bool = False, camera: dict | None = None, lights: bool = True, glass_tint: float = 0.0) -> dict:
+               cutaway: bool = False, camera: dict | None = None, lights: bool = True, glass_tint: float = 0.0,
+               mechanics=None) -> dict:
     """A Mitsuba scene dict of ``lens`` (a :class:`~sunsim.optics.lens.LensModel`).
 
     Parameters
@@ -156,6 +179,11 @@ def scene_dict(lens, stop_radius_mm: float | None = None, *, rings: int = 48, se
     glass_tint:
         Blend weight (0..1) of a light-blue diffuse layer on the glass surfaces (pictures only;
         0 = clear dielectric interfaces with the design-wavelength indices).
+    mechanics:
+        None: the fast tracer's mount (a black rim from each clear aperture to the barrel, an
+        annular stop, the barrel). True or a :class:`~sunsim.optics.mechanics.MechanicsSpec`:
+        the lens mechanics instead (rings, seats, spacers, iris, sensor package; shapes
+        ``mech_<part>``) and the barrel.
     """
     phi = math.pi if cutaway else 2 * math.pi
     surfaces = lens.surfaces
@@ -175,14 +203,20 @@ def scene_dict(lens, stop_radius_mm: float | None = None, *, rings: int = 48, se
             bsdf = {"type": "blendbsdf", "weight": glass_tint, "bsdf_0": bsdf,
                     "bsdf_1": {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.45, 0.65, 0.9]}}}}
         out[f"surface_{k}"] = _mesh(f"surface_{k}", v, f, n, bsdf)
+        if mechanics is not None and mechanics is not False:
+            continue
         # Rim / retaining ring: from the clear aperture out to the barrel, at the cap's edge.
         z_edge = s.z_mm + float(_sag(s.curvature, np.array(s.semi_aperture_mm)))
         if rb > s.semi_aperture_mm:
             va, fa = _annulus(s.semi_aperture_mm, rb, z_edge, sectors, phi)
             out[f"rim_{k}"] = _mesh(f"rim_{k}", va, fa, None, black)
-    s = surfaces[stop]
-    va, fa = _annulus(r_stop, rb, s.z_mm, sectors, phi)
-    out["stop"] = _mesh("stop", va, fa, None, black)
+    if mechanics is not None and mechanics is not False:
+        out.update(mechanics_shapes(lens, r_stop, None if mechanics is True else mechanics, sectors=sectors,
+                                    cutaway=cutaway))
+    else:
+        s = surfaces[stop]
+        va, fa = _annulus(r_stop, rb, s.z_mm, sectors, phi)
+        out["stop"] = _mesh("stop", va, fa, None, black)
     z_end = surfaces[lens.cover_glass_indices[0]].z_mm
     vt, ft = _tube(rb, 0.0, z_end, sectors, phi, rows=8)
     out["barrel"] = _mesh("barrel", vt, ft, None, {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.12, 0.12, 0.13]}}})

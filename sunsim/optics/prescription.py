@@ -35,6 +35,9 @@ from the object side (see ``lens_models/*.toml`` for commented examples)::
     scatter = { model = "lambertian", reflectance = 0.04 }
     # or { model = "harvey", b0 = 0.5, s = -2.0, l = 0.01 }: BSDF = b0 (1 + (Δβ/l)²)^(s/2) [1/sr]
 
+    [mechanics]                       # optional: rings, spacers, iris, sensor package, finish
+    stop = { shape = "blades", blades = 7 }   # (defaults and sources: sunsim.optics.mechanics)
+
 Bare numbers are in mm (lengths) and nm (wavelengths, coating layer thicknesses); strings with
 units (``"2.5 mm"``, ``"120 nm"``) are accepted everywhere. The pydantic models here check each
 value on its own; :mod:`sunsim.optics.checks` checks how the surfaces fit together.
@@ -57,6 +60,7 @@ from sunsim.config.base import Length, StrictModel, Wavelength, errors_from_vali
 from sunsim.core.units import parse_quantity
 from sunsim.optics.coatings import coating_names
 from sunsim.optics.glass import get_glass
+from sunsim.optics.mechanics import MechanicsSpec
 
 _FLAT_WORDS = {"inf", "+inf", "-inf", "infinity", "+infinity", "-infinity", "flat"}
 
@@ -245,6 +249,8 @@ class LensSpec(StrictModel):
     surfaces: list[SurfaceSpec] = Field(min_length=4)
     coatings: dict[str, CoatingSpec] = Field(default_factory=dict)
     barrel: BarrelSpec
+    mechanics: MechanicsSpec | None = None
+    """Optional ``[mechanics]`` (rings, spacers, iris, sensor package; :mod:`sunsim.optics.mechanics`)."""
 
     @field_validator("coatings")
     @classmethod

@@ -1,4 +1,4 @@
-"""The forward tracer and the ray-grid renderer of the lens (Dr.Jit, llvm).
+"""The forward tracer and the ray-grid renderer of the lens (Dr.Jit; llvm by default, cuda when the backend chose it).
 
 Light from the sun simulator is traced analytically through the lens's spherical surfaces, one
 sequential path at a time — the direct path and every two-reflection ghost — with refraction,

@@ -52,13 +52,26 @@ _S = 8  # per-surface stride of the packed parameter array
 _EPS_T = 1e-6  # mm: a surface this far behind a ray's origin still counts as ahead
 
 
-def drjit_llvm():
-    """``(drjit, drjit.llvm)``, imported after :func:`sunsim.backend.mitsuba` picked libLLVM."""
-    mitsuba()
+def drjit_backend():
+    """``(drjit, array module)``: ``drjit.cuda`` when :func:`sunsim.backend.mitsuba` chose a
+    ``cuda`` variant, else ``drjit.llvm`` (the default, also for a ``scalar`` variant: the
+    tracer needs a JIT backend). Imported after the backend checked libLLVM / CUDA."""
+    mi = mitsuba()
     import drjit as dr
-    import drjit.llvm as llvm
 
-    return dr, llvm
+    if mi.variant().startswith("cuda"):
+        import drjit.cuda as jit
+    else:
+        if not mi.variant().startswith("llvm"):
+            from sunsim._llvm import ensure_llvm
+
+            ensure_llvm()
+        import drjit.llvm as jit
+    return dr, jit
+
+
+drjit_llvm = drjit_backend
+"""Former name of :func:`drjit_backend` (it is no longer bound to ``drjit.llvm``)."""
 
 
 def aligned(values, dtype) -> np.ndarray:
@@ -92,7 +105,7 @@ class PackedLens:
     @classmethod
     def pack(cls, lens: TraceLens) -> PackedLens:
         """Pack ``lens`` (one evaluation)."""
-        dr, llvm = drjit_llvm()
+        dr, jit = drjit_backend()
         n = lens.count
         g = lens.geometry_band
         p = np.zeros((n, _S), dtype=np.float32)
@@ -102,8 +115,8 @@ class PackedLens:
         p[:, 6], p[:, 7] = lens.n_before[:, g], lens.n_after[:, g]
         barrel = np.array([lens.barrel_radius, *lens.barrel_z], dtype=np.float32)
         table = np.concatenate([lens.r_forward.ravel(), lens.r_backward.ravel()])
-        out = cls(lens, llvm.Float(aligned(p, np.float32)), llvm.Float(aligned(barrel, np.float32)),
-                  llvm.Float(aligned(table, np.float32)))
+        out = cls(lens, jit.Float(aligned(p, np.float32)), jit.Float(aligned(barrel, np.float32)),
+                  jit.Float(aligned(table, np.float32)))
         dr.eval(out.surf, out.barrel, out.table)
         return out
 
@@ -128,7 +141,7 @@ class PathTable:
         """Pack ``paths`` (any mix of kinds) of ``lens``."""
         from sunsim.optics.trace.footprint import path_footprints
 
-        dr, llvm = drjit_llvm()
+        dr, jit = drjit_backend()
         stride = max(len(p.events) for p in paths)
         ev = np.zeros((len(paths), stride), dtype=np.uint32)
         foot = np.ones((len(paths), stride), dtype=np.float32)
@@ -137,8 +150,8 @@ class PathTable:
             ev[r, : len(path.events)] = [k * 4 + int(m) for k, m in path.events]
             foot[r, : len(path.events)] = path_footprints(lens, path)
             meta[r] = (len(path.events), path.ledger_start)
-        out = cls(tuple(paths), llvm.UInt32(aligned(ev, np.uint32)), llvm.Float(aligned(foot, np.float32)),
-                  llvm.UInt32(aligned(meta, np.uint32)), stride)
+        out = cls(tuple(paths), jit.UInt32(aligned(ev, np.uint32)), jit.Float(aligned(foot, np.float32)),
+                  jit.UInt32(aligned(meta, np.uint32)), stride)
         dr.eval(out.events, out.foot, out.meta)
         return out
 
@@ -203,8 +216,8 @@ class TraceResult:
 
 def _walk(surf, barrel, table, events, efoot, meta, stride, nb, ns, o, d, w, path, soft, ledger, wall):
     """The traced loop (Dr.Jit, lazy). ``w`` is a list of ``nb`` Float; see :func:`trace`."""
-    dr, llvm = drjit_llvm()
-    Float, UInt32, Bool, Array3f = llvm.Float, llvm.UInt32, llvm.Bool, llvm.Array3f
+    dr, jit = drjit_backend()
+    Float, UInt32, Bool, Array3f = jit.Float, jit.UInt32, jit.Bool, jit.Array3f
     n = dr.width(path)
     zero = dr.zeros(Float, n)
     rb = dr.gather(Float, barrel, dr.zeros(UInt32, n))
@@ -323,7 +336,7 @@ def _walk(surf, barrel, table, events, efoot, meta, stride, nb, ns, o, d, w, pat
 @functools.cache
 def _frozen(stride: int, nb: int, ns: int, ledger: bool, wall: bool):
     """The frozen trace function for one table layout and output set."""
-    dr, _ = drjit_llvm()
+    dr, _ = drjit_backend()
 
     def run(surf, barrel, table, events, efoot, meta, o, d, w, path, soft):
         return _walk(surf, barrel, table, events, efoot, meta, stride, nb, ns, o, d, w, path, soft, ledger, wall)
@@ -350,8 +363,8 @@ def trace(lens: PackedLens, table: PathTable, rays: Rays, *, ledger: bool = Fals
     TraceResult
         Numpy arrays; per-band quantities have shape (n, bands).
     """
-    dr, llvm = drjit_llvm()
-    Float, UInt32, Array3f = llvm.Float, llvm.UInt32, llvm.Array3f
+    dr, jit = drjit_backend()
+    Float, UInt32, Array3f = jit.Float, jit.UInt32, jit.Array3f
     nb = lens.lens.bands.count
     if rays.count == 0:
         e1, e2 = np.zeros(0, np.float32), np.zeros((0, nb), np.float32)

@@ -1,0 +1,342 @@
+"""The Mitsuba forward reference: converged irradiance on the sensor plane, path class by class.
+
+Light of the sun simulator (a collimated beam with the solar disk's angular spread, uniform
+radiance) is traced *forward and non-sequentially* through the lens as a Mitsuba scene
+(:mod:`sunsim.optics.mitsuba_scene`: triangulated surface caps, the fast tracer's mount or the
+lens mechanics of :mod:`sunsim.optics.mechanics`, the barrel, the sensor disk). Every ray is
+intersected with the whole scene by Mitsuba (``Scene.ray_intersect``, Embree on ``llvm``,
+OptiX on ``cuda``): whatever part it meets next is what it meets, so vignetting and clipping by
+rings, spacers, iris blades, barrel and sensor package come from the geometry, not from a
+sequence of apertures.
+
+Path classes are estimated separately by *forced decisions*: a ray traced for class
+
+* ``direct`` transmits at every glass surface (weight × T = 1 − R);
+* ``ghost i-j`` reflects at the first meeting of surface i while travelling towards the sensor
+  and at the next meeting of surface j while travelling back (weight × R), transmits elsewhere;
+* ``scatter`` is scattered once by the first mechanical part it meets (Mitsuba's BSDF of the
+  finish, sampled by ``BSDF.sample``; weight × f·cos/pdf) and transmits at glass,
+
+and is recorded where it lands on the sensor plane; anything else it meets absorbs it. R is the
+same coating/Fresnel table as the fast tracer's (:class:`~sunsim.optics.trace.lens_data.TraceLens`,
+unpolarised, per band, geometry at the geometry wavelength: the same physics shortcuts), so a
+difference between the two renderers is a difference of geometry and image formation.
+
+Sampling (seeded, :func:`sunsim.core.rng.component_rng`): ray directions uniform over the solar
+disk; crossing points uniform over the plane z = 0 within the front face, mixed with a disk
+around where a pilot batch found the class's contributing rays (defensive mixture: unbiased).
+Each ray carries E·cos θ·A/(N·p) per band [W] for a 1 W/m² beam (E split by the band weights).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sunsim.backend import mitsuba
+from sunsim.core.errors import SunsimError
+from sunsim.core.rng import component_rng
+from sunsim.optics.trace.lens_data import TABLE_SIZE
+
+MISS, GLASS, SENSOR, MECH = 0, 1, 2, 3
+_SPAWN_MM = 2e-4
+"""Offset [mm] of a new ray's origin off the surface it leaves (towards its side)."""
+
+
+@dataclass(frozen=True)
+class PathClass:
+    """A path class: ``direct``, ``ghost i-j`` (first reflection at i, then at j < i) or ``scatter``."""
+
+    name: str
+    i: int = -1
+    j: int = -1
+
+    @classmethod
+    def parse(cls, name: str) -> PathClass:
+        """The class named ``name`` (``"direct"``, ``"ghost 12-11"``, ``"scatter"``)."""
+        if name in ("direct", "scatter"):
+            return cls(name)
+        try:
+            i, j = (int(x) for x in name.removeprefix("ghost ").split("-"))
+        except ValueError:
+            raise SunsimError(f"path class {name!r}: expected 'direct', 'scatter' or 'ghost I-J'") from None
+        if not j < i:
+            raise SunsimError(f"path class {name!r}: a ghost reflects at i, then at an earlier j < i")
+        return cls(f"ghost {i}-{j}", i, j)
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceImage:
+    """One class's converged image: ``image`` (H, W) irradiance [W/m²] for a 1 W/m² beam,
+    ``power_w`` and its Monte-Carlo standard error ``power_se_w`` [W] on the sensor, ``rays``
+    traced, ``hits`` landing on the sensor."""
+
+    name: str
+    image: NDArray[np.float64]
+    power_w: float
+    power_se_w: float
+    rays: int
+    hits: int
+    extra: dict = field(default_factory=dict)
+
+
+class ReferenceScene:
+    """The lens as a Mitsuba scene for the forward reference, built from a fast
+    :class:`~sunsim.optics.render.Renderer` (its lens, stop, bands, band weights, sensor grid).
+
+    ``mechanics``: None / False = the fast tracer's mount (rims, annular stop, barrel); True or a
+    :class:`~sunsim.optics.mechanics.MechanicsSpec` = the lens mechanics.
+    """
+
+    def __init__(self, renderer, mechanics=None, *, rings: int = 48, sectors: int = 192):
+        from sunsim.optics.mitsuba_scene import scene_dict
+
+        mi = mitsuba()
+        import drjit as dr
+
+        self.renderer = renderer
+        self.lens = renderer.lens
+        self.grid = renderer.grid
+        self.alpha_rad = float(renderer.alpha_rad)
+        self.band_weights = np.asarray(renderer.band_weights, np.float64)
+        self.mechanics = bool(mechanics)
+        model = renderer.scene.lens
+        stop_r = float(self.lens.semi_aperture[self.lens.stop_index])
+        d = scene_dict(model, stop_r, rings=rings, sectors=sectors, lights=False,
+                       mechanics=mechanics if mechanics else None)
+        sa = float(self.lens.semi_aperture[-1])
+        d["sensor"] = {"type": "disk", "id": "sensor",
+                       "to_world": mi.ScalarTransform4f().translate([0.0, 0.0, float(self.lens.sensor_z)]).scale([sa, sa, 1.0]),
+                       "bsdf": {"type": "diffuse"}}
+        self.scene = mi.load_dict(d)
+        shapes = self.scene.shapes()
+        ids = [int(dr.reinterpret_array(mi.UInt32, mi.ShapePtr(s))[0]) for s in shapes]
+        self.role = np.zeros(max(ids) + 1, np.int8)
+        self.surface = np.full(max(ids) + 1, -1, np.int32)
+        for sid, s in zip(ids, shapes):
+            name = s.id()
+            if name.startswith("surface_"):
+                self.role[sid], self.surface[sid] = GLASS, int(name.split("_")[1])
+            elif name == "sensor":
+                self.role[sid], self.surface[sid] = SENSOR, self.lens.sensor_index
+            else:
+                self.role[sid] = MECH
+        g = self.lens.geometry_band
+        self.n_before = self.lens.n_before[:, g].astype(np.float64)
+        self.n_after = self.lens.n_after[:, g].astype(np.float64)
+        self.table = np.stack([self.lens.r_forward, self.lens.r_backward]).astype(np.float64)  # (2, S, B, T)
+        zmin = [float(v.bbox().min.z) for v in d.values() if isinstance(v, mi.Mesh)]
+        self.start_z = min([0.0, *zmin]) - 0.5
+        """Axial position [mm] where sun rays start (in front of every part)."""
+        self.entry_radius = float(self.lens.barrel_radius) + 1.0
+
+    # -- one step ------------------------------------------------------------------------------
+    def intersect(self, o: NDArray[np.float64], d: NDArray[np.float64]):
+        """(role, surface, hit point (n, 3) [mm], unit normal (n, 3), si) of rays o + t d."""
+        mi = mitsuba()
+        import drjit as dr
+
+        f32 = np.float32
+        ray = mi.Ray3f(mi.Point3f(*(np.ascontiguousarray(o[:, i], f32) for i in range(3))),
+                       mi.Vector3f(*(np.ascontiguousarray(d[:, i], f32) for i in range(3))))
+        si = self.scene.ray_intersect(ray)
+        sid = dr.reinterpret_array(mi.UInt32, si.shape)
+        dr.eval(sid, si.p, si.sh_frame.n)
+        sid = sid.numpy()
+        p = np.stack([si.p.x.numpy(), si.p.y.numpy(), si.p.z.numpy()], -1).astype(np.float64)
+        n = np.stack([si.sh_frame.n.x.numpy(), si.sh_frame.n.y.numpy(), si.sh_frame.n.z.numpy()], -1).astype(np.float64)
+        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+        return self.role[sid], self.surface[sid], p, n, si
+
+    def reflectance(self, k: NDArray[np.int32], cos_i: NDArray[np.float64], forward: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """R (n, bands) of surfaces ``k`` at cos(AOI) ``cos_i`` for the direction of travel."""
+        u = np.clip(cos_i, 0.0, 1.0) * (TABLE_SIZE - 1)
+        i0 = np.minimum(np.floor(u).astype(np.int64), TABLE_SIZE - 2)
+        fr = (u - i0)[:, None]
+        _, ns, nb, nt = self.table.shape
+        side = np.where(forward, 0, 1)
+        flat = (((side * ns + k)[:, None] * nb + np.arange(nb)[None, :]) * nt + i0[:, None])
+        t = self.table.reshape(-1)
+        a, b = t[flat], t[flat + 1]
+        return a + (b - a) * fr
+
+    def scatter_sample(self, si, sel: NDArray[np.bool_], rng: np.random.Generator):
+        """Mitsuba BSDF samples at the hits ``sel``: (new directions (n, 3), weight (n,))."""
+        mi = mitsuba()
+        import drjit as dr
+
+        n = len(sel)
+        ctx = mi.BSDFContext()
+        s1 = mi.Float(rng.random(n).astype(np.float32))
+        s2 = mi.Point2f(rng.random(n).astype(np.float32), rng.random(n).astype(np.float32))
+        active = mi.Bool(sel)
+        bsdf = si.bsdf()
+        bs, weight = bsdf.sample(ctx, si, s1, s2, active)
+        wo = si.to_world(bs.wo)
+        dr.eval(wo, weight)
+        dirs = np.stack([wo.x.numpy(), wo.y.numpy(), wo.z.numpy()], -1).astype(np.float64)
+        w = (weight.x.numpy() + weight.y.numpy() + weight.z.numpy()).astype(np.float64) / 3.0
+        return dirs, np.where(sel & np.isfinite(w), w, 0.0)
+
+
+def _policy(cls: PathClass, phase, k, forward, at_sensor):
+    """Which glass/sensor meetings reflect for ``cls`` (forced decisions, module docstring)."""
+    if cls.i < 0:
+        return np.zeros_like(phase, dtype=bool)
+    return ((phase == 0) & (k == cls.i) & forward) | ((phase == 1) & (k == cls.j) & ~forward & ~at_sensor)
+
+
+def trace_class(ref: ReferenceScene, cls: PathClass, o, d, w, rng: np.random.Generator, max_events: int = 64):
+    """Trace rays (origins o, directions d (n, 3) [mm], powers w (n, bands) [W]) for ``cls``.
+
+    Returns (index of each recorded ray, x, y [mm] on the sensor plane, power (m, bands) [W])."""
+    o, d, w = o.copy(), d.copy(), w.copy()
+    n = len(o)
+    phase = np.zeros(n, np.int8)
+    done_phase = 0 if cls.name == "direct" else 2  # the phase in which a landing counts
+    alive = np.ones(n, bool)
+    rec_i, rec_x, rec_y, rec_w = [], [], [], []
+    for _ in range(max_events):
+        idx = np.nonzero(alive)[0]
+        if idx.size == 0:
+            break
+        oo, dd, ww, ph = o[idx], d[idx], w[idx], phase[idx]
+        role, k, p, nrm, si = ref.intersect(oo, dd)
+        keep = np.zeros(idx.size, bool)
+        new_d = dd.copy()
+        at_sensor = role == SENSOR
+        forward = dd[:, 2] > 0
+        cosn = np.sum(nrm * dd, axis=1)
+        nrm = np.where((cosn > 0)[:, None], -nrm, nrm)  # normal against the ray
+        cos_i = np.clip(np.abs(cosn), 0.0, 1.0)
+        optic = (role == GLASS) | at_sensor
+        kk = np.where(optic, k, 0)
+        r = ref.reflectance(kk, cos_i, forward)
+        refl = optic & _policy(cls, ph, kk, forward, at_sensor)
+        # landings that count
+        land = at_sensor & ~refl & (ph == done_phase)
+        if land.any():
+            rec_i.append(idx[land])
+            rec_x.append(p[land, 0])
+            rec_y.append(p[land, 1])
+            rec_w.append(ww[land])
+        # reflections
+        d_r = dd + 2.0 * cos_i[:, None] * nrm
+        new_d[refl] = d_r[refl]
+        ww[refl] *= r[refl]
+        ph[refl] += 1
+        keep |= refl
+        # transmissions through glass
+        glass_t = (role == GLASS) & ~refl
+        if glass_t.any():
+            n_from = np.where(forward, ref.n_before[kk], ref.n_after[kk])
+            n_to = np.where(forward, ref.n_after[kk], ref.n_before[kk])
+            eta = n_from / n_to
+            k2 = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
+            ok = glass_t & (k2 >= 0)
+            d_t = eta[:, None] * dd + (eta * cos_i - np.sqrt(np.maximum(k2, 0.0)))[:, None] * nrm
+            new_d[ok] = d_t[ok]
+            ww[ok] *= 1.0 - r[ok]
+            keep |= ok
+        # mechanics: scattered once for the scatter class, else absorbed
+        if cls.name == "scatter":
+            sc = (role == MECH) & (ph == 0)
+            if sc.any():
+                dirs, bw = ref.scatter_sample(si, sc, rng)
+                good = sc & (bw > 0)
+                new_d[good] = dirs[good]
+                ww[good] *= bw[good, None]
+                ph[good] = 2
+                keep |= good
+        # move on
+        new_d /= np.linalg.norm(new_d, axis=1, keepdims=True)
+        side = np.sign(np.sum(new_d * nrm, axis=1))[:, None]
+        o[idx] = p + side * _SPAWN_MM * nrm
+        d[idx], w[idx], phase[idx] = new_d, ww, ph
+        alive[idx] = keep & (ww.max(axis=1) > 0)
+    if not rec_i:
+        z = np.zeros(0)
+        return np.zeros(0, np.int64), z, z, np.zeros((0, w.shape[1]))
+    return np.concatenate(rec_i), np.concatenate(rec_x), np.concatenate(rec_y), np.concatenate(rec_w)
+
+
+def _sun_rays(ref: ReferenceScene, sun_cam, count: int, rng: np.random.Generator, focus: tuple[float, float, float] | None,
+              mix: float = 0.85):
+    """Sun rays crossing z = 0 within the entry disk (and, with weight ``mix``, within the
+    ``focus`` disk (x, y, radius) [mm]); powers for a 1 W/m² beam [W] per band."""
+    from sunsim.optics.trace.sampling import camera_to_lens, offset_direction
+
+    a = ref.alpha_rad
+    # directions uniform over the solar disk (tangent-plane offsets, exact on the sphere)
+    rr = a * np.sqrt(rng.random(count))
+    ph = 2 * math.pi * rng.random(count)
+    delta = np.stack([rr * np.cos(ph), rr * np.sin(ph)], -1)
+    d = camera_to_lens(offset_direction(np.asarray(sun_cam, np.float64), delta))
+    big = ref.entry_radius
+
+    def disk(n, r):
+        t = r * np.sqrt(rng.random(n))
+        q = 2 * math.pi * rng.random(n)
+        return np.stack([t * np.cos(q), t * np.sin(q)], -1)
+
+    xy = disk(count, big)
+    a_big = math.pi * big * big
+    dens = np.full(count, (1.0 if focus is None else 1.0 - mix) / a_big)
+    if focus is not None:
+        fx, fy, fr = focus
+        pick = rng.random(count) < mix
+        xy[pick] = disk(int(pick.sum()), fr) + (fx, fy)
+        inside_big = np.hypot(xy[:, 0], xy[:, 1]) <= big
+        inside_f = np.hypot(xy[:, 0] - fx, xy[:, 1] - fy) <= fr
+        dens = np.where(inside_big, (1.0 - mix) / a_big, 0.0) + np.where(inside_f, mix / (math.pi * fr * fr), 0.0)
+    z0 = ref.start_z
+    o = np.c_[xy, np.zeros(count)] + d * (z0 / d[:, 2])[:, None]  # back along d to z = z0
+    cell_m2 = 1e-6 / (count * dens)
+    w = (np.abs(d[:, 2]) * cell_m2)[:, None] * ref.band_weights[None, :]
+    return o, d, w, xy
+
+
+def render_class(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: int = 200_000, seed: int = 0) -> ReferenceImage:
+    """The converged image of one path class for the camera-frame sun vector ``sun_cam`` and a
+    1 W/m² beam (a pilot of ``rays``/4 rays finds the contributing part of the entry plane)."""
+    cls = PathClass.parse(cls) if isinstance(cls, str) else cls
+    rng = component_rng(seed, f"mitsuba-reference {cls.name}")
+    pilot = max(rays // 4, 1000)
+    o, d, w, xy = _sun_rays(ref, sun_cam, pilot, rng, None)
+    i, *_ = trace_class(ref, cls, o, d, w, rng)
+    focus = None
+    if i.size >= 20:
+        c = xy[i].mean(axis=0)
+        rad = float(np.max(np.hypot(*(xy[i] - c).T))) * 1.15 + 0.3
+        if rad < ref.entry_radius:
+            focus = (float(c[0]), float(c[1]), rad)
+    o, d, w, xy = _sun_rays(ref, sun_cam, rays, rng, focus)
+    i, x, y, pw = trace_class(ref, cls, o, d, w, rng)
+    g = ref.grid
+    px, py = g.to_pixels(x, y)
+    col, row = np.floor(px + 0.5).astype(np.int64), np.floor(py + 0.5).astype(np.int64)
+    on = (col >= 0) & (col < g.width) & (row >= 0) & (row < g.height)
+    power = pw.sum(axis=1)
+    img = np.bincount(row[on] * g.width + col[on], weights=power[on], minlength=g.width * g.height)
+    img = img.reshape(g.height, g.width) / (g.pitch_mm * 1e-3) ** 2
+    per_ray = np.zeros(rays)
+    np.add.at(per_ray, i[on], power[on])
+    total = float(per_ray.sum())
+    se = float(np.std(per_ray) * math.sqrt(rays))
+    return ReferenceImage(cls.name, img, total, se, rays, int(on.sum()),
+                          {"focus": focus, "mechanics": ref.mechanics})
+
+
+def image_stats(img: NDArray[np.floating], pitch_mm: float) -> dict[str, float]:
+    """Power [W] (for an image in W/m²), centroid (cx, cy) [px] and RMS radius [px] of an image."""
+    img = np.asarray(img, np.float64)
+    tot = float(img.sum())
+    if tot <= 0:
+        return {"power_w": 0.0, "cx": math.nan, "cy": math.nan, "rms_px": math.nan}
+    yy, xx = np.mgrid[: img.shape[0], : img.shape[1]]
+    cx, cy = float((img * xx).sum() / tot), float((img * yy).sum() / tot)
+    rms = math.sqrt(float((img * ((xx - cx) ** 2 + (yy - cy) ** 2)).sum() / tot))
+    return {"power_w": tot * (pitch_mm * 1e-3) ** 2, "cx": cx, "cy": cy, "rms_px": rms}
