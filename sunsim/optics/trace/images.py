@@ -116,32 +116,71 @@ def _add_shifted(canvas, crop, ox, oy, scale):
 
 
 @numba.njit(cache=True, nogil=True)
+def _upsample_taps(n, nc, m):
+    """Per fine index (0..n-1, margins included): the first coarse tap, its two weights, and
+    whether both taps lie inside the coarse array (``nc`` long); see :func:`_upsample2_add`."""
+    i0 = np.empty(n, np.int64)
+    w0 = np.empty(n, np.float64)
+    w1 = np.empty(n, np.float64)
+    ok = np.empty(n, np.bool_)
+    for x in range(n):
+        q = x - m
+        if q % 2 == 0:
+            i0[x], w0[x], w1[x] = q // 2 + m - 1, 0.25, 0.75
+        else:
+            i0[x], w0[x], w1[x] = (q - 1) // 2 + m, 0.75, 0.25
+        ok[x] = i0[x] >= 0 and i0[x] + 1 < nc
+    return i0, w0, w1, ok
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
 def _upsample2_add(fine, coarse, margin):
     """fine += coarse upsampled ×2 (bilinear; level-b/2 pixel i sits at level-b coordinate
     i/2 − 1/4, so the weights are ¼ and ¾); both arrays carry ``margin`` pixels around their
-    level grid."""
+    level grid. Rows run in parallel; each output value is the same expression in the same
+    order whatever the thread count."""
     h, w = fine.shape
     ch, cw = coarse.shape
     m = int(margin)
-    for y in range(h):
-        k = y - m
-        if k % 2 == 0:
-            j0, a0, a1 = k // 2 + m - 1, 0.25, 0.75
-        else:
-            j0, a0, a1 = (k - 1) // 2 + m, 0.75, 0.25
-        if j0 < 0 or j0 + 1 >= ch:
+    j0s, a0s, a1s, rows_ok = _upsample_taps(h, ch, m)
+    i0s, b0s, b1s, cols_ok = _upsample_taps(w, cw, m)
+    for y in numba.prange(h):
+        if not rows_ok[y]:
             continue
+        j0, a0, a1 = j0s[y], a0s[y], a1s[y]
         r0, r1 = coarse[j0], coarse[j0 + 1]
         row = fine[y]
         for x in range(w):
-            q = x - m
-            if q % 2 == 0:
-                i0, b0, b1 = q // 2 + m - 1, 0.25, 0.75
-            else:
-                i0, b0, b1 = (q - 1) // 2 + m, 0.75, 0.25
-            if i0 < 0 or i0 + 1 >= cw:
-                continue
-            row[x] += a0 * (b0 * r0[i0] + b1 * r0[i0 + 1]) + a1 * (b0 * r1[i0] + b1 * r1[i0 + 1])
+            if cols_ok[x]:
+                i0, b0, b1 = i0s[x], b0s[x], b1s[x]
+                row[x] += a0 * (b0 * r0[i0] + b1 * r0[i0 + 1]) + a1 * (b0 * r1[i0] + b1 * r1[i0 + 1])
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _upsample2_finish(out, fine, have_fine, coarse, margin):
+    """The last step of :func:`compose`, fused: out += (fine + coarse upsampled ×2) over the
+    sensor (``out`` float32 (H, W), ``fine`` the level-1 canvas with ``margin``, all zero when
+    ``have_fine`` is False and then not read). The same float64 arithmetic as upsampling into
+    the level-1 canvas and adding it to ``out``, without the canvas pass."""
+    hh, ww = out.shape
+    ch, cw = coarse.shape
+    m = int(margin)
+    j0s, a0s, a1s, rows_ok = _upsample_taps(hh + 2 * m, ch, m)
+    i0s, b0s, b1s, cols_ok = _upsample_taps(ww + 2 * m, cw, m)
+    for yy in numba.prange(hh):
+        y = yy + m
+        j0, a0, a1 = j0s[y], a0s[y], a1s[y]
+        r_ok = rows_ok[y]
+        r0 = coarse[max(j0, 0)]
+        r1 = coarse[min(max(j0 + 1, 0), ch - 1)]
+        orow = out[yy]
+        for xx in range(ww):
+            x = xx + m
+            v = fine[y, x] if have_fine else 0.0
+            if r_ok and cols_ok[x]:
+                i0, b0, b1 = i0s[x], b0s[x], b1s[x]
+                v += a0 * (b0 * r0[i0] + b1 * r0[i0 + 1]) + a1 * (b0 * r1[i0] + b1 * r1[i0 + 1])
+            orow[xx] = np.float32(np.float64(orow[xx]) + v)
 
 
 def compose_window(images: list[PathImage], grid: SensorGrid, shifts_px: list[tuple[float, float]],
@@ -219,14 +258,18 @@ def compose(images: list[PathImage], grid: SensorGrid, shifts_px: list[tuple[flo
         sx, sy = shifts_px[n] if shifts_px is not None else (0.0, 0.0)
         scale = 1.0 if weights is None else float(weights[n])
         _add_shifted(canvas(b), im.data, im.x0 + _MARGIN + sx / b, im.y0 + _MARGIN + sy / b, scale)
-    # Coarse to fine: each level is upsampled ×2 into the next finer one (a tent of tents).
-    top = max(canvases)
-    b = top
-    while b > 1:
+    # Coarse to fine: each level is upsampled ×2 into the next finer one (a tent of tents); the
+    # last step adds level 2 and the level-1 images straight into ``out``.
+    b = max(canvases)
+    while b > 2:
         if b in canvases:
             _upsample2_add(canvas(b // 2), canvases[b], float(_MARGIN))
         b //= 2
-    out += canvases[1][_MARGIN: _MARGIN + grid.height, _MARGIN: _MARGIN + grid.width]
+    if 2 in canvases:
+        fine = canvases.get(1)
+        _upsample2_finish(out, fine if fine is not None else canvases[2], fine is not None, canvases[2], float(_MARGIN))
+    else:
+        out += canvases[1][_MARGIN: _MARGIN + grid.height, _MARGIN: _MARGIN + grid.width]
     return out
 
 
