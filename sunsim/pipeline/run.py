@@ -23,6 +23,7 @@ import numpy as np
 
 from sunsim.core.errors import SunsimError
 from sunsim.core.geometry import binned_coordinate
+from sunsim.events.simulator import SimStats
 from sunsim.pipeline.events import event_simulator, with_overrides
 from sunsim.pipeline.options import RunOptions
 from sunsim.pipeline.sources import Source, SourceContext, build_source
@@ -41,14 +42,12 @@ class Chunk:
 
 @dataclass
 class RunStats:
-    """What a run cost so far: wall time per stage [s] and the event simulator's counters."""
+    """What a run cost so far: wall time per stage [s], irradiance evaluations, and the event
+    simulator's own counters (:class:`~sunsim.events.simulator.SimStats`, once it runs)."""
 
     stage_s: dict[str, float] = field(default_factory=lambda: {"setup": 0.0, "optics": 0.0, "ghost annotations": 0.0})
     renders: int = 0
-    steps: int = 0
-    rejected: int = 0
-    pixels_updated: int = 0
-    segments_flagged: int = 0
+    sim: SimStats = field(default_factory=SimStats)
 
 
 class _TimedIrradiance:
@@ -167,6 +166,7 @@ class Run:
         sim = event_simulator(_TimedIrradiance(self.source.irradiance, st), self.params, self.t_start, self.t_end,
                               seed=scene.seed, options=opts,
                               short_term_instability=float(ins.short_term) if ins is not None else 0.0)
+        st.sim = sim.stats
         st.stage_s["setup"] += time.perf_counter() - wall0 - st.stage_s["optics"]
         tel_times = self.telemetry_times
         inside = (tel_times[(tel_times >= self.t_start) & (tel_times <= self.t_end)] if opts.annotate_ghosts
@@ -182,9 +182,6 @@ class Run:
                 ghosts = ghost_table(self.renderer, inside[done:k])
                 done = k
                 st.stage_s["ghost annotations"] += time.perf_counter() - t0
-            s = sim.stats
-            st.steps, st.rejected = s.steps, s.rejected
-            st.pixels_updated, st.segments_flagged = s.pixels_updated, s.segments_flagged
             yield Chunk(events, t_now, ghosts)
 
 

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from sunsim.events.simulator import SimStats
 from sunsim.pipeline.run import Run
 
 Progress = Callable[[float, int], None]
@@ -39,16 +40,33 @@ class SimulationSummary:
     n_on: int
     wall_s: float
     stage_s: dict[str, float] = field(default_factory=dict)
-    steps: int = 0
     renders: int = 0
-    rejected: int = 0
-    """Proposed steps rejected and retried shorter (each cost one render)."""
-    pixels_updated: int = 0
-    """Pixel updates summed over steps."""
-    segments_flagged: int = 0
-    """Changed 64-pixel row segments summed over steps (fast path)."""
+    """Irradiance evaluations (accepted and rejected proposals)."""
+    sim: SimStats = field(default_factory=SimStats)
+    """The event simulator's counters: steps, rejected proposals (each cost one render), pixel
+    updates and changed 64-pixel row segments summed over steps."""
     n_pixels: int = 0
     n_segments: int = 0
+
+    @property
+    def steps(self) -> int:
+        """Accepted steps (frames)."""
+        return self.sim.steps
+
+    @property
+    def rejected(self) -> int:
+        """Proposed steps rejected and retried shorter."""
+        return self.sim.rejected
+
+    @property
+    def pixels_updated(self) -> int:
+        """Pixel updates summed over steps."""
+        return self.sim.pixels_updated
+
+    @property
+    def segments_flagged(self) -> int:
+        """Changed 64-pixel row segments summed over steps (fast path)."""
+        return self.sim.segments_flagged
 
     @property
     def mean_rate_ev_s(self) -> float:
@@ -98,7 +116,6 @@ def write(run: Run, path: str | Path, *, resume: bool = False, progress: Progres
     stage["writing"] = write_s
     return SimulationSummary(
         path=Path(path), t_start=run.t_start, t_end=run.t_end, n_events=writer.stats.n_events, n_on=writer.stats.n_on,
-        wall_s=wall, stage_s=stage, steps=st.steps, renders=st.renders, rejected=st.rejected,
-        pixels_updated=st.pixels_updated, segments_flagged=st.segments_flagged,
+        wall_s=wall, stage_s=stage, renders=st.renders, sim=st.sim,
         n_pixels=w * h, n_segments=h * -(-w // 64),
     )
