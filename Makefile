@@ -29,7 +29,7 @@ demo: setup
 	$(VENV)/bin/sunsim check scenes/sun-e-01.toml
 	$(VENV)/bin/sunsim telemetry scenes/sun-e-01.toml -o $(DEMO)/telemetry.csv --plot $(DEMO)/sun-path.png
 	$(VENV)/bin/sunsim render scenes/sun-e-04.toml --time 30.5 -o $(OUT)/sun-e-04/frame-30.5s.npz --png
-	$(VENV)/bin/sunsim simulate scenes/sun-e-01.toml -o $(DEMO)/scene01-29s-preview.h5 --start 29 --duration 1 --scale 0.25
+	$(VENV)/bin/sunsim simulate scenes/sun-e-01.toml -o $(DEMO)/scene01-29s-preview.h5 --start 29 --duration 1 --scale 0.25 --force
 	$(VENV)/bin/sunsim show $(DEMO)/scene01-29s-preview.h5 --t0 29.5 --window 10ms -o $(DEMO)/event-frame-29.5s.png
 	$(VENV)/bin/sunsim benchmark $(DEMO)/scene01-29s-preview.h5 --json $(DEMO)/benchmark.json --figure $(DEMO)/benchmark-track.png
 	$(VENV)/bin/sunsim validate $(DEMO)/scene01-29s-preview.h5 --report $(DEMO)/report
