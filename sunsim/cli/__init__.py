@@ -13,6 +13,7 @@ from sunsim.cli import io_cmds  # noqa: F401
 from sunsim.cli import bench_cmds  # noqa: F401
 from sunsim.cli import validate_cmds  # noqa: F401
 from sunsim.cli import sweep_cmds  # noqa: F401
+from sunsim.cli import dataset_cmds  # noqa: F401
 from sunsim.cli.common import app
 
 
