@@ -4,7 +4,9 @@ Runs :func:`sunsim.pipeline.simulate` at full IMX636 resolution (1280×720) over
 centre crossing (scene 1: t ≈ 30 s; default ``--start 29 --duration 0.1``) and reports wall
 time, peak RSS, events/s and the ratio to real time, with a per-stage breakdown: optics
 (renderer calls), pixel model (steps, rejected proposals, fraction of pixels updated and of
-64-pixel segments flagged as changed per step) and writing.
+64-pixel segments flagged as changed per step) and writing, and a cost model: time per render,
+per step, per pixel update and per event, beside floors measured in the same run (a full-frame
+memory pass, one pixel evaluation, the HDF5 write; ``benchmarks/floors.py``).
 
 ``--compare`` runs a baseline and the chosen settings alternately: ``--baseline exact`` (the
 default) is the exact pipeline of sunsim 0.1 (global adaptive steps, ``--static-tolerance 0
@@ -33,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -76,6 +79,20 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
         "pixels_visited": s.pixels_updated / (steps * s.n_pixels),
         "segments_flagged": s.segments_flagged / (steps * s.n_segments),
         "peak_rss_mib": peak, "_events": ev,
+        "cost": cost_model(s, wall),
+    }
+
+
+def cost_model(s, wall: float) -> dict:
+    """Time per frame, per pixel update and per event of each stage [µs], from a summary."""
+    st, ev = s.stage_s, max(s.n_events, 1)
+    return {
+        "optics_us_per_render": 1e6 * st["optics"] / max(s.renders, 1),
+        "pixel_us_per_step": 1e6 * st["pixel model"] / max(s.steps, 1),
+        "pixel_ns_per_update": 1e9 * st["pixel model"] / max(s.pixels_updated, 1),
+        "writing_ns_per_event": 1e9 * st["writing"] / ev,
+        "wall_us_per_event": 1e6 * wall / ev,
+        "pixels_per_step": s.pixels_updated / max(s.steps, 1),
     }
 
 
@@ -107,6 +124,17 @@ def report(r: dict, console) -> None:
         f"{r['rejected']} rejected proposals; per step {100 * r['pixels_visited']:.2f} % pixels updated, "
         f"{100 * r['segments_flagged']:.2f} % segments flagged\n"
         f"  writing {st['writing']:6.2f} s")
+    c, f = r["cost"], r.get("floors")
+    if f:
+        frame_ms = c["optics_us_per_render"] / 1e3
+        console.print(
+            f"  cost model (floors measured in this run: full-frame pass {f['memory_pass_ms']:.2f} ms, "
+            f"pixel evaluation {f['pixel_eval_ns']:.0f} ns, HDF5 write {f['write_ns_per_event']:.0f} ns/event):\n"
+            f"    optics  {frame_ms:8.2f} ms per render       = {frame_ms / f['memory_pass_ms']:6.1f} × a full-frame pass\n"
+            f"    pixels  {c['pixel_us_per_step'] / 1e3:8.2f} ms per step, {c['pixel_ns_per_update']:.0f} ns per pixel update "
+            f"= {c['pixel_ns_per_update'] / f['pixel_eval_ns']:5.1f} × a pixel evaluation ({c['pixels_per_step']:.0f} updates/step)\n"
+            f"    writing {c['writing_ns_per_event']:8.0f} ns per event        = {c['writing_ns_per_event'] / f['write_ns_per_event']:6.2f} × the write floor\n"
+            f"    all     {c['wall_us_per_event']:8.1f} µs of wall time per event")
 
 
 def main(argv=None) -> int:
@@ -140,6 +168,10 @@ def main(argv=None) -> int:
     runs.append(("default" if not new else "chosen", new))
     results: list[dict] = []
     diffs: list[dict] = []
+    from floors import measure_floors
+
+    console.print("measuring the cost floors (full-frame pass, pixel evaluation, HDF5 write) ...")
+    floors = measure_floors(round(scene.camera.width * args.scale), round(scene.camera.height * args.scale))
     with tempfile.TemporaryDirectory() as tmp, Progress(
             TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[t]:.3f} s sim, {task.fields[ev]} events"),
             TimeElapsedColumn(), console=console, transient=True) as bar:
@@ -148,6 +180,7 @@ def main(argv=None) -> int:
                 pair = []
                 for label, settings in runs:
                     r = run_once(scene, args, f"{label}#{k + 1}", settings, Path(tmp), bar)
+                    r["floors"] = floors
                     bar.console.print()
                     report(r, bar.console)
                     results.append(r)
