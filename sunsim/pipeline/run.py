@@ -151,6 +151,17 @@ class Run:
         self._used = False
         self.stats.stage_s["setup"] = time.perf_counter() - wall0
 
+    def fingerprint(self) -> str:
+        """Digest of everything the run's events depend on: the scene, lens and sensor files'
+        texts, the window [s], the resolution scale, the seed, the options and the code version
+        (:func:`sunsim.io.fingerprint.fingerprint`). A partial file resumes only under the same."""
+        from sunsim.core.version import __version__
+        from sunsim.io.fingerprint import fingerprint
+
+        return fingerprint({"configs": self.configs, "t_start_s": self.t_start, "t_end_s": self.t_end,
+                            "resolution_scale": self.resolution_scale, "seed": self.scene.seed,
+                            "options": self.options.describe(), "sunsim_version": __version__})
+
     @property
     def renderer(self) -> Any:
         """The source's renderer (grid, rig, ghost annotations)."""

@@ -85,15 +85,17 @@ def _concat(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
 
 def write(run: Run, path: str | Path, *, resume: bool = False, progress: Progress | None = None,
           **writer_options: Any) -> SimulationSummary:
-    """Write ``run`` into ``path`` (sunsim HDF5); ``resume`` continues an interrupted partial of
-    the same run; ``progress(simulated s, events)`` is called after every chunk.
-    ``writer_options`` go to :class:`~sunsim.io.events_h5.EventWriter`."""
+    """Write ``run`` into ``path`` (sunsim HDF5). ``resume`` continues an interrupted partial of
+    the same run — the same :meth:`~sunsim.pipeline.run.Run.fingerprint` (scene files, window,
+    scale, seed, options, code version); another is refused before any compute.
+    ``progress(simulated s, events)`` is called after every chunk; ``writer_options`` go to
+    :class:`~sunsim.io.events_h5.EventWriter`."""
     from sunsim.io.events_h5 import EventWriter
 
     wall0 = time.perf_counter()
     w, h = run.resolution
     writer = EventWriter(path, (w, h), metadata=run.metadata, duration_s=run.t_end - run.t_start, resume=resume,
-                         **writer_options)
+                         fingerprint=run.fingerprint(), **writer_options)
     write_s = 0.0
     with writer:
         writer.set_config(**run.configs)

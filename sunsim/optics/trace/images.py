@@ -133,18 +133,17 @@ def _upsample_taps(n, nc, m):
     return i0, w0, w1, ok
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def _upsample2_add(fine, coarse, margin):
     """fine += coarse upsampled ×2 (bilinear; level-b/2 pixel i sits at level-b coordinate
     i/2 − 1/4, so the weights are ¼ and ¾); both arrays carry ``margin`` pixels around their
-    level grid. Rows run in parallel; each output value is the same expression in the same
-    order whatever the thread count."""
+    level grid."""
     h, w = fine.shape
     ch, cw = coarse.shape
     m = int(margin)
     j0s, a0s, a1s, rows_ok = _upsample_taps(h, ch, m)
     i0s, b0s, b1s, cols_ok = _upsample_taps(w, cw, m)
-    for y in numba.prange(h):
+    for y in range(h):
         if not rows_ok[y]:
             continue
         j0, a0, a1 = j0s[y], a0s[y], a1s[y]
@@ -156,7 +155,7 @@ def _upsample2_add(fine, coarse, margin):
                 row[x] += a0 * (b0 * r0[i0] + b1 * r0[i0 + 1]) + a1 * (b0 * r1[i0] + b1 * r1[i0 + 1])
 
 
-@numba.njit(cache=True, nogil=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def _upsample2_finish(out, fine, have_fine, coarse, margin):
     """The last step of :func:`compose`, fused: out += (fine + coarse upsampled ×2) over the
     sensor (``out`` float32 (H, W), ``fine`` the level-1 canvas with ``margin``, all zero when
@@ -167,7 +166,7 @@ def _upsample2_finish(out, fine, have_fine, coarse, margin):
     m = int(margin)
     j0s, a0s, a1s, rows_ok = _upsample_taps(hh + 2 * m, ch, m)
     i0s, b0s, b1s, cols_ok = _upsample_taps(ww + 2 * m, cw, m)
-    for yy in numba.prange(hh):
+    for yy in range(hh):
         y = yy + m
         j0, a0, a1 = j0s[y], a0s[y], a1s[y]
         r_ok = rows_ok[y]
