@@ -182,21 +182,27 @@ class ReferenceScene:
         return dirs, np.where(sel & np.isfinite(w), w, 0.0)
 
 
-def _policy(cls: PathClass, phase, k, forward, at_sensor):
-    """Which glass/sensor meetings reflect for ``cls`` (forced decisions, module docstring)."""
-    if cls.i < 0:
-        return np.zeros_like(phase, dtype=bool)
-    return ((phase == 0) & (k == cls.i) & forward) | ((phase == 1) & (k == cls.j) & ~forward & ~at_sensor)
+def _policy(ci, cj, phase, k, forward, at_sensor):
+    """Which glass/sensor meetings reflect for rays of classes (ci, cj) (−1: direct or scatter;
+    forced decisions, module docstring)."""
+    return (((phase == 0) & (k == ci) & forward) | ((phase == 1) & (k == cj) & ~forward & ~at_sensor)) & (ci >= 0)
 
 
-def trace_class(ref: ReferenceScene, cls: PathClass, o, d, w, rng: np.random.Generator, max_events: int = 64):
-    """Trace rays (origins o, directions d (n, 3) [mm], powers w (n, bands) [W]) for ``cls``.
+def trace_class(ref: ReferenceScene, cls: PathClass | list[PathClass], o, d, w, rng: np.random.Generator,
+                max_events: int = 64, ray_class: NDArray[np.integer] | None = None):
+    """Trace rays (origins o, directions d (n, 3) [mm], powers w (n, bands) [W]) for ``cls``
+    (or, with ``ray_class``, ray r for ``cls[ray_class[r]]``: many classes in one wavefront).
 
     Returns (index of each recorded ray, x, y [mm] on the sensor plane, power (m, bands) [W])."""
     o, d, w = o.copy(), d.copy(), w.copy()
     n = len(o)
+    classes = cls if isinstance(cls, list) else [cls]
+    rc = np.zeros(n, np.int64) if ray_class is None else np.asarray(ray_class, np.int64)
+    ci_all = np.array([c.i for c in classes])[rc]
+    cj_all = np.array([c.j for c in classes])[rc]
+    done_all = np.array([0 if c.name == "direct" else 2 for c in classes], np.int8)[rc]  # phase in which a landing counts
+    scatter_all = np.array([c.name == "scatter" for c in classes])[rc]
     phase = np.zeros(n, np.int8)
-    done_phase = 0 if cls.name == "direct" else 2  # the phase in which a landing counts
     alive = np.ones(n, bool)
     rec_i, rec_x, rec_y, rec_w = [], [], [], []
     for _ in range(max_events):
@@ -215,9 +221,9 @@ def trace_class(ref: ReferenceScene, cls: PathClass, o, d, w, rng: np.random.Gen
         optic = (role == GLASS) | at_sensor
         kk = np.where(optic, k, 0)
         r = ref.reflectance(kk, cos_i, forward)
-        refl = optic & _policy(cls, ph, kk, forward, at_sensor)
+        refl = optic & _policy(ci_all[idx], cj_all[idx], ph, kk, forward, at_sensor)
         # landings that count
-        land = at_sensor & ~refl & (ph == done_phase)
+        land = at_sensor & ~refl & (ph == done_all[idx])
         if land.any():
             rec_i.append(idx[land])
             rec_x.append(p[land, 0])
@@ -242,8 +248,8 @@ def trace_class(ref: ReferenceScene, cls: PathClass, o, d, w, rng: np.random.Gen
             ww[ok] *= 1.0 - r[ok]
             keep |= ok
         # mechanics: scattered once for the scatter class, else absorbed
-        if cls.name == "scatter":
-            sc = (role == MECH) & (ph == 0)
+        if scatter_all.any():
+            sc = (role == MECH) & (ph == 0) & scatter_all[idx]
             if sc.any():
                 dirs, bw = ref.scatter_sample(si, sc, rng)
                 good = sc & (bw > 0)
@@ -340,3 +346,53 @@ def image_stats(img: NDArray[np.floating], pitch_mm: float) -> dict[str, float]:
     cx, cy = float((img * xx).sum() / tot), float((img * yy).sum() / tot)
     rms = math.sqrt(float((img * ((xx - cx) ** 2 + (yy - cy) ** 2)).sum() / tot))
     return {"power_w": tot * (pitch_mm * 1e-3) ** 2, "cx": cx, "cy": cy, "rms_px": rms}
+
+
+def _focus(xy: NDArray[np.float64], entry_radius: float) -> tuple[float, float, float] | None:
+    """The disk (x, y, r) [mm] around pilot crossing points ``xy`` of contributing rays."""
+    if len(xy) < 20:
+        return None
+    c = xy.mean(axis=0)
+    rad = float(np.max(np.hypot(*(xy - c).T))) * 1.15 + 0.3
+    return (float(c[0]), float(c[1]), rad) if rad < entry_radius else None
+
+
+def transmission_factors(plain: ReferenceScene, mech: ReferenceScene, sun_cam, classes: list[PathClass | str],
+                         rays: int = 20_000, seed: int = 0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per class: (factor, standard error) of its power on the sensor's active area with the mechanics
+    over that without (the fast tracer's mount), the same rays traced through both scenes (so
+    the ratio's noise is only that of the rays the mechanics change); NaN where none lands.
+    All classes go through one wavefront per scene."""
+    cls = [PathClass.parse(c) if isinstance(c, str) else c for c in classes]
+    rng = component_rng(seed, "mitsuba-clipping " + " ".join(c.name for c in cls))
+    m = len(cls)
+    npilot = max(rays // 4, 4000)
+    parts = [_sun_rays(plain, sun_cam, npilot, rng, None) for _ in cls]
+    rc = np.repeat(np.arange(m), npilot)
+    i, *_ = trace_class(plain, cls, *(np.concatenate([p[q] for p in parts]) for q in range(3)), rng, ray_class=rc)
+    xy = np.concatenate([p[3] for p in parts])
+    parts = [_sun_rays(plain, sun_cam, rays, rng, _focus(xy[i[rc[i] == c]], plain.entry_radius)) for c in range(m)]
+    o, d, w = (np.concatenate([p[q] for p in parts]) for q in range(3))
+    rc = np.repeat(np.arange(m), rays)
+    per = []
+    g = plain.grid
+    for ref in (plain, mech):
+        i, x, y, pw = trace_class(ref, cls, o, d, w, rng, ray_class=rc)
+        px, py = g.to_pixels(x, y)
+        on = (px > -0.5) & (px < g.width - 0.5) & (py > -0.5) & (py < g.height - 0.5)  # the active area
+        v = np.zeros(m * rays)
+        np.add.at(v, i[on], pw[on].sum(axis=1))
+        per.append(v.reshape(m, rays))
+    a, b = per
+    sa = a.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = np.where(sa > 0, b.sum(axis=1) / sa, np.nan)
+        se = np.where(sa > 0, np.std(b - f[:, None] * a, axis=1) * math.sqrt(rays) / sa, np.nan)
+    return f, se
+
+
+def transmission_factor(plain: ReferenceScene, mech: ReferenceScene, sun_cam, cls: PathClass | str, rays: int = 50_000,
+                        seed: int = 0) -> tuple[float, float]:
+    """:func:`transmission_factors` of one class."""
+    f, se = transmission_factors(plain, mech, sun_cam, [cls], rays, seed)
+    return float(f[0]), float(se[0])

@@ -131,6 +131,10 @@ class RenderOptions:
     """Paths at this binning level or finer (focused ghosts) stay exact in :meth:`Renderer.total_at`."""
     background_exact_extent_px: int = 512
     """... and at most this wide [px] (wide veils interpolate well even at level 4)."""
+    mechanics_clipping: bool = False
+    """Scale the direct image and each ghost by its clipping by the lens mechanics at the sun's
+    field angle (a Mitsuba-traced table, cached on disk: :mod:`~sunsim.optics.trace.clipping`).
+    Off by default: the fast tracer's clear apertures and barrel only."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "band_edges_nm", tuple(float(e) for e in self.band_edges_nm))
@@ -184,6 +188,11 @@ class Renderer:
             self.scatter_setup = build_scatter(self.lens, self.path_set.packed, self.grid,
                                                ScatterModel.from_spec(scene.lens.barrel.scatter).scaled(opts.scatter_scale),
                                                level=max(1, round(16 * s)))
+        self.clipping = None
+        if opts.mechanics_clipping:
+            from sunsim.optics.trace.clipping import clipping_table
+
+            self.clipping = clipping_table(self, progress=True)
         self._cache: OrderedDict[int, Keyframe] = OrderedDict()
         self._bg_cache: OrderedDict[int, NDArray[np.float32]] = OrderedDict()
 
@@ -216,6 +225,10 @@ class Renderer:
         sun = sun / np.linalg.norm(sun)
         unit = self.band_weights
         out = render_paths(self.path_set, sun, unit)
+        if self.clipping is not None:
+            from sunsim.optics.trace.clipping import apply_clipping
+
+            out = apply_clipping(out, self.clipping, sun)
         if self.scatter_setup is not None:
             flare = render_scatter(self.scatter_setup, sun, unit)
             if flare is not None:
