@@ -7,6 +7,7 @@ format             extensions / magic          reader
 =================  ==========================  ==========================================
 sunsim-h5          .h5/.hdf5, attr format      :mod:`sunsim.io.events_h5` (h5py)
 prophesee-hdf5     .h5/.hdf5 with CD/events    :mod:`.prophesee_hdf5` (h5py)
+v2e-h5             .h5 with events (N, 4)      :mod:`.v2e_h5` (h5py; ``v2e --dvs_h5``)
 evt3 / evt2       .raw, ``%`` header          :mod:`.prophesee_raw` (evt3 / faery)
 dat                .dat, ``%`` header          :mod:`.dat` (faery)
 aedat4             .aedat4, ``#!AER-DAT4.0``   :mod:`.aedat4` (aedat)
@@ -30,6 +31,7 @@ from sunsim.io.formats.base import EventSource
 READERS = {
     "sunsim-h5": "sunsim.io.formats.sunsim_h5:SunsimH5Source",
     "prophesee-hdf5": "sunsim.io.formats.prophesee_hdf5:PropheseeHdf5Source",
+    "v2e-h5": "sunsim.io.formats.v2e_h5:V2eH5Source",
     "evt3": "sunsim.io.formats.prophesee_raw:RawSource",
     "evt2": "sunsim.io.formats.prophesee_raw:RawSource",
     "evt2.1": "sunsim.io.formats.prophesee_raw:RawSource",  # refuses with a clear message
@@ -59,6 +61,7 @@ def detect_format(path: str | Path) -> str:
     ext = path.suffix.lower()
     if head.startswith(HDF5_MAGIC):
         from sunsim.io.formats.prophesee_hdf5 import is_prophesee_hdf5
+        from sunsim.io.formats.v2e_h5 import is_v2e_h5
 
         try:
             with h5py.File(path, "r") as f:
@@ -66,9 +69,11 @@ def detect_format(path: str | Path) -> str:
                     return "sunsim-h5"
                 if is_prophesee_hdf5(f):
                     return "prophesee-hdf5"
+                if is_v2e_h5(f):
+                    return "v2e-h5"
         except OSError as exc:
             raise SunsimError(f"{path}: damaged HDF5 file ({exc})") from exc
-        raise SunsimError(f"{path}: HDF5 file of an unknown layout (neither sunsim nor Prophesee CD/events)")
+        raise SunsimError(f"{path}: HDF5 file of an unknown layout (neither sunsim, Prophesee CD/events nor v2e events (N, 4))")
     if head.startswith(b"#!AER-DAT4"):
         return "aedat4"
     if head.startswith(b"#!AER-DAT"):
