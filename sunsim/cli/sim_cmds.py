@@ -32,6 +32,8 @@ def render(
     scale: Annotated[float, typer.Option(help="resolution scale, 1/64 .. 1 (1 = 1280x720, 0.25 = 320x180 preview)")] = 1.0,
     f_number: Annotated[float | None, typer.Option("--f-number", help="override the scene's f/#")] = None,
     force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
+    reference: Annotated[bool, typer.Option("--reference", help="also write the converged Mitsuba reference (lens mechanics included) as OUTPUT.reference.npz; with --png a comparison figure OUTPUT.reference.png")] = False,
+    rays: Annotated[int, typer.Option("--rays", help="--reference: rays per path class")] = 40_000,
 ) -> None:
     """Render the sensor irradiance [W/m²] of a scene at one time: direct image, every ghost, flare."""
     from sunsim.core.errors import SunsimError
@@ -40,8 +42,12 @@ def render(
     from sunsim.scene import load_scene
 
     sc = load_scene(scene_arg(scene))
-    guard([(output, "npz", "--output"), (output.with_suffix(".png") if png else None, "png", "--png")],
-          scene_inputs(sc), force)
+    ref_npz = output.with_suffix(".reference.npz") if reference else None
+    ref_png = output.with_suffix(".reference.png") if reference and png else None
+    guard([(output, "npz", "--output"), (output.with_suffix(".png") if png else None, "png", "--png"),
+           (ref_npz, "npz", "--reference"), (ref_png, "png", "--reference")], scene_inputs(sc), force)
+    if reference:
+        number_option(rays, "--rays", gt=0)
     t = time_option(at, "--time")
     if not 0 <= t <= sc.duration:
         raise SunsimError(f"--time {t:g} s is outside the scene (0 .. {sc.duration:g} s)")
@@ -57,6 +63,15 @@ def render(
         pic = output.with_suffix(".png")
         save_png(result, pic)
         console.print(f"wrote {pic}")
+    if reference:
+        from sunsim.optics.reference_frame import comparison_figure, reference_frame, save_reference_npz
+
+        frame = reference_frame(renderer, result, rays=int(rays), progress=True)
+        save_reference_npz(frame, ref_npz)
+        console.print(f"wrote {ref_npz}")
+        if ref_png is not None:
+            comparison_figure(result, frame, ref_png, f"{scene.stem} t = {t:g} s")
+            console.print(f"wrote {ref_png}")
 
 
 def _window(scene, start: float, duration: float | None) -> tuple[float, float | None]:

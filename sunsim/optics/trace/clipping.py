@@ -44,8 +44,9 @@ from sunsim.optics.trace.images import PathImage
 VERSION = 1
 """Version of the table's definition (bump when the reference or the mechanics change)."""
 
-DEFAULT_ANGLES_DEG = (0.0, 1.5, 3.0, 4.5, 6.0, 7.5, 9.0, 10.5, 12.0)
-"""Field angles [deg] of the default table (the sensor's half-diagonal field is ~5.1°)."""
+DEFAULT_ANGLES_DEG = (0.0, 1.5, 3.0, 4.5, 6.0, 8.0, 10.0, 13.0, 16.0, 20.0, 25.0, 30.0)
+"""Field angles [deg] of the default table (the sensor's half-diagonal field is ~5.1°; the Sun-E
+scenes reach 30°)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,7 +122,7 @@ def build_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 5000, seed:
                 sectors: int = 128, progress: bool = False, paths: tuple[str, ...] | None = None) -> ClippingTable:
     """Trace the table for a fast :class:`~sunsim.optics.render.Renderer` (its lens, f-number,
     bands and sensor): every sequential path (or those named in ``paths``) at every angle,
-    ``rays`` rays per path and angle (~2 min for all 79 paths, 5000 rays, 9 angles on 2 cores)."""
+    ``rays`` rays per path and angle (~3–5 min for all 79 paths, 5000 rays, 12 angles on 2 cores)."""
     from sunsim.optics.mitsuba_render import ReferenceScene, transmission_factors
 
     plain = ReferenceScene(renderer, None, rings=rings, sectors=sectors)
