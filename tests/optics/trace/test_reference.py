@@ -118,3 +118,29 @@ def test_tracer_uses_the_backend_variant():
 
     _, jit = drjit_backend()
     assert jit.__name__ == ("drjit.cuda" if mitsuba().variant().startswith("cuda") else "drjit.llvm")
+
+
+def test_reference_frame_npz_and_comparison_figure(fast, tmp_path):
+    from sunsim.optics.mitsuba_render import image_stats
+    from sunsim.optics.reference_frame import comparison_figure, reference_frame, save_reference_npz
+
+    res = fast.render(_sun(2.2), 700.0)
+    frame = reference_frame(fast, res, rays=4000, seed=1, mechanics=False, ghost_floor=0.2, scatter_rays=1000)
+    assert frame.ghost_names and "ghost 13-12" in frame.ghost_names
+    a, b = image_stats(res.direct, fast.grid.pitch_mm), image_stats(frame.direct, fast.grid.pitch_mm)
+    assert b["power_w"] == pytest.approx(a["power_w"], rel=0.03)  # scaled to the frame's beam
+    z = np.load(save_reference_npz(frame, tmp_path / "f.reference.npz"))
+    np.testing.assert_allclose(z["irradiance"], frame.irradiance.astype(np.float32))
+    assert set(z["powers"]["path"]) == {"direct", "scatter", *frame.ghost_names}
+    assert comparison_figure(res, frame, tmp_path / "f.png").stat().st_size > 10_000
+
+
+def test_render_reference_option_checks_rays_before_work(tmp_path):
+    from typer.testing import CliRunner
+
+    from sunsim.cli import app
+
+    out = tmp_path / "f.npz"
+    r = CliRunner().invoke(app, ["render", "sun-e-04", "-o", str(out), "--reference", "--rays", "0", "--scale", "0.0625"])
+    assert r.exit_code == 2 and "--rays" in r.output
+    assert not out.exists() and not (tmp_path / "f.reference.npz").exists()
