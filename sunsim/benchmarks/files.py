@@ -28,6 +28,8 @@ class FileBenchmark:
     has_telemetry: bool
     intrinsics_assumed: bool
     alignment: str
+    notes: tuple[str, ...] = ()
+    """What was done to the inputs (e.g. a telemetry CSV converted to a preview's pixels)."""
 
 
 def window_origin_us(src: Any, metadata: dict[str, Any], window_us: int) -> int:
@@ -45,7 +47,9 @@ def benchmark_file(path: str | Path, *, methods: str = "all", config: BenchmarkC
     """Run the sun-sensing ``methods`` (``sun-e``, ``tfs`` or ``all``) over the events of ``path``.
 
     ``config``: the methods' parameters (default :class:`BenchmarkConfig`); ``telemetry``: a
-    telemetry CSV (default: the file's own table, if any — metrics need one);
+    telemetry CSV (default: the file's own table — a sunsim file's, or an export's ground-truth
+    sidecar — if any; metrics need one), brought into the file's pixels or refused by
+    :func:`sunsim.benchmarks.telemetry_frame.telemetry_in_file_pixels`;
     ``focal_length_mm``, ``pixel_pitch_mm``: the camera assumed for a file without K;
     ``progress(events so far, stream time [s])``.
     """
@@ -58,17 +62,20 @@ def benchmark_file(path: str | Path, *, methods: str = "all", config: BenchmarkC
     src = open_events(path)
     meta = src.metadata or {}
     cam, assumed = camera_from_metadata(meta, src.resolution, focal_length_mm, pixel_pitch_mm)
-    tel = None
+    notes: list[str] = []
     if telemetry is not None:
-        tel = read_telemetry_csv(telemetry)
-    elif src.format == "sunsim-h5":
-        from sunsim.io.events_h5 import read_table
+        from sunsim.benchmarks.telemetry_frame import telemetry_in_file_pixels
+        from sunsim.io.formats.scene_meta import sunsim_fields
 
         try:
-            tel = read_table(path, "telemetry")[0]
-        except SunsimError:
-            tel = None
+            tel = read_telemetry_csv(telemetry)
+        except (OSError, KeyError, ValueError, StopIteration) as exc:
+            raise SunsimError(f"--telemetry {telemetry}: not a readable telemetry CSV ({exc!r})") from None
+        tel, note = telemetry_in_file_pixels(tel, telemetry, cam, assumed, sunsim_fields(meta).get("resolution_scale"))
+        notes += [note] if note else []
+    else:
+        tel = src.table("telemetry")  # a sunsim file's own table, or an export's sidecar
     result = run_benchmarks(src.chunks(), cam, tel, methods=methods, config=cfg, progress=progress,
                             start_us=window_origin_us(src, meta, cfg.window_us))
     alignment = (meta.get("metadata") or {}).get("alignment") or "unknown"
-    return FileBenchmark(path, result, tel is not None, assumed, str(alignment))
+    return FileBenchmark(path, result, tel is not None, assumed, str(alignment), tuple(notes))

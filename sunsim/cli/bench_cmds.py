@@ -63,6 +63,8 @@ def benchmark(
 
             fb = benchmark_file(path, methods=method, config=cfg, telemetry=telemetry, focal_length_mm=focal_length,
                                 pixel_pitch_mm=pixel_pitch * 1e-3, progress=progress)
+        for note in fb.notes:
+            err_console.print(note, highlight=False, soft_wrap=True, markup=False)
         if fb.intrinsics_assumed:
             err_console.print(f"{path}: no intrinsics in the file; assumed a {focal_length:g} mm lens, {pixel_pitch:g} µm pixels")
         result, alignment = fb.result, fb.alignment
