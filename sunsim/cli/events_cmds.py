@@ -90,6 +90,12 @@ def events(
     number_option(fps, "--fps", gt=0)
     number_option(scale, "--scale", gt=0)
     number_option(static_tolerance, "--static-tolerance", ge=0)
+    number_option(float(seed), "--seed", ge=0)
+    for value, name in ((pos_thres, "--pos-thres"), (neg_thres, "--neg-thres")):
+        number_option(value, name, gt=0)
+    for value, name in ((sigma_thres, "--sigma-thres"), (cutoff_hz, "--cutoff-hz"), (leak_rate_hz, "--leak-rate-hz"),
+                        (shot_noise_rate_hz, "--shot-noise-rate-hz"), (refractory_period, "--refractory-period")):
+        number_option(value, name, ge=0)
     frames = open_frames(source)
     run_input = input or ("irradiance" if frames.kind in ("npy", "npz", "hdf5") else "luminance")
     cfg, bias, pitch, _, _ = sensor_and_bias(sensor, bias_set)

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from sunsim.cli.common import app, console, err_console, user_errors
+from sunsim.cli.common import app, console, err_console, guard, number_option, user_errors
 
 
 @app.command()
@@ -34,6 +34,8 @@ def sweep(
     from sunsim.experiments.sweep_run import run_sweep
 
     outdir = output or Path("out/sweeps") / config.stem
+    number_option(float(workers), "--workers", ge=1)  # before any work: load_sweep writes lens files
+    guard([(outdir, "dir", "--output")], [config])
     sw = load_sweep(config, lens_dir=outdir / "lenses")
     start, duration, scale = sw.window
     span = "to the end" if duration is None else f"{duration:g} s"
