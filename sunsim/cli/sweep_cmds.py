@@ -7,7 +7,14 @@ from typing import Annotated
 
 import typer
 
-from sunsim.cli.common import app, console, err_console, guard, number_option, user_errors
+from sunsim.cli.common import (
+    app,
+    console,
+    err_console,
+    guard,
+    number_option,
+    user_errors,
+)
 
 
 @app.command()
