@@ -44,14 +44,17 @@ from sunsim.optics.trace.scatter import (
     render_scatter,
 )
 
-BACKGROUND_INTERVAL = 1e-3
+BACKGROUND_INTERVAL = 5e-3
 """Default knot spacing [s] of the interpolated background used by :func:`sunsim.pipeline.simulate`
-(``RenderOptions.background_interval``). Measured on scene 1 at full resolution over the 0.1 s around
-the centre crossing (frames every 0.37 ms): the interpolated frame differs from the exact one by
-at most 3.6e-4 of the local irradiance (+ E_dark), i.e. < 0.2 % of the 0.22 ln threshold and
-below the pixel model's 2.2e-3 static tolerance; with the focused ghosts interpolated too it
-was 3e-3, hence ``background_exact_level``. tests/optics/trace/test_background_cache.py checks
-1e-3 at preview size and exactness at the knots."""
+(``RenderOptions.background_interval``). Measured on scene 1 at full resolution halfway between
+knots (t = 20, 26, 29, 31.3 s), as |ln((E_interp + E_floor)/(E_exact + E_floor))| with the
+pixel's calibrated low-light floor E_floor ≈ 0.49 W/m²: at most 5.7e-5 for 1 ms knots, 2.1e-3 for
+5 ms (99.9 % of pixels ≤ 2.1e-3), 4.6e-3 for 10 ms. 5 ms keeps the error below 1 % of the
+0.22 ln threshold and 3.5× below the default static tolerance (7.5e-3) while composing the wide
+ghosts and the flare 5× less often than 1 ms knots; 0.2 s windows of scene 1 at 26 and 30 s
+gave event counts within 0.02 % of the 1 ms setting. With the focused ghosts interpolated too
+the error grows ~10×, hence ``background_exact_level``. tests/optics/trace/test_background_cache.py
+checks the bound at preview size and exactness at the knots."""
 
 @dataclass(frozen=True, eq=False)
 class RenderResult:

@@ -7,16 +7,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-E_DARK = 3.6e-4  # W/m², the IMX636 dark irradiance of the default biases (the pixel model's floor)
-TOLERANCE = 1e-3
-"""Largest |interpolated − exact| / (exact + E_dark) accepted: well below the pixel model's
-default static tolerance (2.2e-3) and the 0.22 ln threshold. Measured: ~1e-6 here (preview), 3.6e-4 on
-scene 1 at full resolution over the 0.1 s around the centre crossing (benchmarks/pipeline.py)."""
+from sunsim.optics.render import BACKGROUND_INTERVAL
+
+E_FLOOR = 0.49  # W/m², the pixel's calibrated low-light floor (1.38 pA, sensors/imx636.toml) as irradiance
+TOLERANCE = 3e-3
+"""Largest |ln((interpolated + E_floor) / (exact + E_floor))| accepted at the default knot spacing
+(:data:`~sunsim.optics.render.BACKGROUND_INTERVAL`, 5 ms): below 1.4 % of the 0.22 ln threshold
+and 2.5× below the default static tolerance (7.5e-3). Measured on scene 1 at full resolution
+halfway between knots: at most 2.1e-3 (see BACKGROUND_INTERVAL)."""
 
 
 @pytest.fixture()
 def interpolating(preview_renderer):
-    return preview_renderer.variant(background_interval=1e-3)
+    return preview_renderer.variant(background_interval=BACKGROUND_INTERVAL)
 
 
 def _exact(r, t):
@@ -24,13 +27,13 @@ def _exact(r, t):
 
 
 def _rel(a, b):
-    return float((np.abs(a.astype(np.float64) - b) / (b.astype(np.float64) + E_DARK)).max())
+    return float(np.abs(np.log((a.astype(np.float64) + E_FLOOR) / (b.astype(np.float64) + E_FLOOR))).max())
 
 
 @pytest.mark.parametrize("t0", [29.0, 31.3])
 def test_interpolated_background_within_tolerance(interpolating, t0):
     r = interpolating
-    for t in t0 + np.arange(0.0, 4e-3, 1.7e-4):
+    for t in t0 + np.arange(0.0, 2 * BACKGROUND_INTERVAL, 7.3e-4):
         exact = _exact(r, float(t))
         assert _rel(r.total_at(float(t)), exact) <= TOLERANCE, t
 
@@ -50,3 +53,15 @@ def test_window_composition_equals_full(preview_renderer):
     full = compose(ims, r.grid, sh, wt)
     win = compose_window(ims, r.grid, sh, wt, np.zeros_like(full))
     np.testing.assert_allclose(win, full, rtol=1e-5, atol=1e-6 * float(full.max()))
+
+
+def test_the_interpolation_error_grows_with_the_knot_spacing(preview_renderer):
+    """The measure is live: the error grows about quadratically with the knot spacing (10× the
+    spacing, ~100× the error at preview size; at full resolution the default spacing gives 2.1e-3)."""
+    def worst(interval):
+        r = preview_renderer.variant(background_interval=interval)
+        return max(_rel(r.total_at(t), _exact(r, t)) for t in 29.0 + (np.arange(3) + 0.5) * interval)
+
+    fine, coarse = worst(BACKGROUND_INTERVAL), worst(10 * BACKGROUND_INTERVAL)
+    assert 0 < fine <= TOLERANCE
+    assert coarse > 20 * fine
