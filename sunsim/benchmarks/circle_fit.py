@@ -40,6 +40,43 @@ def fit_circle(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
     return float(cu + mx), float(cv + my), float(np.sqrt(r2))
 
 
+def fit_circles(points: list[np.ndarray]) -> np.ndarray:
+    """:func:`fit_circle` for many point sets at once: (n, 3) array of (cx, cy, r) [px], one row
+    per (k, 2) array of ``points`` (NaN rows where a fit is undefined). The same normal equations,
+    summed per set with ``np.add.reduceat`` over the concatenated points (one pass instead of a
+    Python call per contour); equal to :func:`fit_circle` up to float rounding."""
+    n = len(points)
+    out = np.full((n, 3), np.nan)
+    if n == 0:
+        return out
+    counts = np.array([len(p) for p in points], dtype=np.int64)
+    ok = counts >= 3
+    if not ok.any():
+        return out
+    sel = [p for p, good in zip(points, ok) if good]
+    cnt = counts[ok].astype(np.float64)
+    pts = np.concatenate(sel).astype(np.float64, copy=False)
+    starts = np.concatenate(([0], np.cumsum(counts[ok])[:-1]))
+    mx = np.add.reduceat(pts[:, 0], starts) / cnt
+    my = np.add.reduceat(pts[:, 1], starts) / cnt
+    idx = np.repeat(np.arange(len(sel)), counts[ok])
+    u, v = pts[:, 0] - mx[idx], pts[:, 1] - my[idx]
+    b = u * u + v * v
+    suu, svv, suv = (np.add.reduceat(a, starts) for a in (u * u, v * v, u * v))
+    rhs_u, rhs_v = 0.5 * np.add.reduceat(u * b, starts), 0.5 * np.add.reduceat(v * b, starts)
+    det = suu * svv - suv * suv
+    good = det > 1e-12 * np.maximum(suu * svv, 1e-300)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cu = (rhs_u * svv - rhs_v * suv) / det
+        cv = (rhs_v * suu - rhs_u * suv) / det
+        r2 = np.add.reduceat(b, starts) / cnt + cu * cu + cv * cv
+    good &= np.isfinite(r2) & (r2 > 0)
+    res = np.full((len(sel), 3), np.nan)
+    res[good] = np.column_stack([cu + mx, cv + my, np.sqrt(np.where(good, r2, 1.0))])[good]
+    out[ok] = res
+    return out
+
+
 def refine_circle(
     x: np.ndarray, y: np.ndarray, start: tuple[float, float, float], iterations: int = 10, tol: float = 1e-4
 ) -> tuple[float, float, float]:

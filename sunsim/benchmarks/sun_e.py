@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from sunsim.benchmarks.circle_fit import fit_circle, refine_circle
+from sunsim.benchmarks.circle_fit import fit_circles, refine_circle
 from sunsim.benchmarks.config import SunEConfig
 from sunsim.benchmarks.kalman import ConstantVelocityKalman
 from sunsim.benchmarks.scale import rig_sun_radius_px
@@ -152,14 +152,13 @@ def contour_circles(frame: np.ndarray, config: SunEConfig, geo: Geometry) -> lis
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
         frame = cv2.morphologyEx(frame, cv2.MORPH_CLOSE, kernel)
     contours, _ = cv2.findContours(frame, _MODES[config.contour_mode], cv2.CHAIN_APPROX_NONE)
+    # most contours are single noise pixels: select by length with one map, then reshape the rest
+    lengths = np.fromiter(map(len, contours), dtype=np.int64, count=len(contours))
+    kept = [contours[i].reshape(-1, 2) for i in np.flatnonzero(lengths >= geo.min_contour_points)]
     circles = []
-    for c in contours:
-        if len(c) < geo.min_contour_points:
-            continue
-        pts = c.reshape(-1, 2).astype(np.float64)
-        cx, cy, r = fit_circle(pts[:, 0], pts[:, 1])
+    for pts, (cx, cy, r) in zip(kept, fit_circles(kept)):
         if math.isfinite(r) and geo.min_radius <= r <= geo.max_radius:
-            circles.append((cx, cy, r, pts))
+            circles.append((float(cx), float(cy), float(r), pts.astype(np.float64)))
     return circles
 
 

@@ -76,3 +76,25 @@ def test_refinement_of_exact_points_and_degenerate_start():
     assert refine_circle(x, y, (12.0, -1.0, 20.0)) == pytest.approx((10.0, -3.0, 25.0), abs=1e-6)
     assert all(math.isnan(v) for v in fit_circle_geometric([1.0, 2.0], [1.0, 2.0]))
     assert math.isnan(refine_circle(x, y, (math.nan, 0.0, 1.0))[0])  # a NaN start comes back unchanged
+
+
+def test_batched_fits_equal_one_by_one():
+    from sunsim.benchmarks.circle_fit import fit_circles
+
+    rng = np.random.default_rng(3)
+    sets = []
+    for k in range(40):
+        n = int(rng.integers(1, 200))
+        a = rng.uniform(0, 2 * np.pi, n) * rng.uniform(0.1, 1.0)
+        r = rng.uniform(3, 150)
+        sets.append(np.column_stack([rng.uniform(0, 1280) + r * np.cos(a), rng.uniform(0, 720) + r * np.sin(a)])
+                    + rng.normal(0, 0.5, (n, 2)))
+    sets.append(np.array([[1.0, 1.0], [2.0, 2.0], [3.0, 3.0], [4.0, 4.0]]))  # collinear: undefined
+    batch = fit_circles(sets)
+    for pts, row in zip(sets, batch):
+        one = np.array(fit_circle(pts[:, 0], pts[:, 1]))
+        if np.isnan(one).any():
+            assert np.isnan(row).all()
+        else:
+            np.testing.assert_allclose(row, one, rtol=1e-9, atol=1e-7)
+    assert fit_circles([]).shape == (0, 3)
