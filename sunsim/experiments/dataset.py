@@ -123,6 +123,7 @@ def scene_specs(items: Iterable[str | Path], *, start: float | None = None, dura
     for item in items:
         path = find_config(item, "scenes")
         data = read_toml(path)
+        path = path.resolve()  # workers elsewhere (another cwd, another machine) get the same file
         if "sweep" in data and "axes" in data:
             sw = load_sweep(path)
             s0, d0, sc0 = sw.window
@@ -220,7 +221,7 @@ def run_scene(task: SceneTask) -> Record:
     from sunsim.io.lock import OutputLock
     from sunsim.pipeline import RunOptions, run, write
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sp = task.spec
     try:
         done = recorded(task.h5)
@@ -248,7 +249,8 @@ def run_scene(task: SceneTask) -> Record:
         return _row(task, "failed", wall_s=round(time.perf_counter() - t0, 3), error=msg)
     wall = time.perf_counter() - t0
     return _row(task, "resumed" if resume else "simulated", events=summary.n_events, wall_s=round(wall, 3),
-                realtime_ratio=round(wall / sp.duration, 3), resumed_events=found[2] if resume else None)
+                realtime_ratio=round(wall / sp.duration, 3), resumed_events=found[2] if resume else None,
+                stage_s={k: round(v, 3) for k, v in summary.stage_s.items()}, cpu_s=round(time.process_time() - c0, 3))
 
 
 def _n_events(path: Path) -> int:
@@ -266,6 +268,7 @@ def plan(specs: list[SceneSpec], outdir: Path, options: RunOptions | None = None
 
     opts = options or RunOptions()
     kw = options_fields(opts)
+    outdir = Path(outdir).resolve()  # the tasks name absolute files: workers may run in another cwd
     tasks, stale = [], []
     for sp in specs:
         scene = sp.scene()
@@ -316,7 +319,7 @@ def run_dataset(
     from sunsim.experiments.executors import DaskExecutor
 
     t0 = time.perf_counter()
-    outdir = Path(outdir)
+    outdir = Path(outdir).resolve()
     items = list(items)
     specs = items if items and all(isinstance(s, SceneSpec) for s in items) else scene_specs(items, **window)
     tasks = plan(specs, outdir, options, force)

@@ -24,7 +24,9 @@ COLUMNS: tuple[str, ...] = ("scene", "file", "status", "events", "wall_s", "star
 """Manifest columns: scene name, event file (relative to OUTDIR), status (``simulated``,
 ``resumed``, ``kept``, ``failed`` or ``pending``), events, wall time [s] of the scene, window
 start and length [s] in scene time, resolution scale, wall / simulated time, events found in the
-resumed partial file, the run's fingerprint and the error of a failed scene."""
+resumed partial file, the run's fingerprint and the error of a failed scene. ``manifest.json``
+adds, for a scene simulated in this run, ``stage_s`` (wall time [s] per pipeline stage) and
+``cpu_s`` (CPU time [s] of the worker process for the scene, all its threads)."""
 
 PROGRESS_EVERY_S = 0.5
 """Least wall time [s] between two progress-file updates of one scene."""

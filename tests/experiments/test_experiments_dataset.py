@@ -87,6 +87,14 @@ def test_a_sweep_file_gives_one_scene_per_point(tmp_path):
     assert scene_specs([sweep], resolution_scale=0.0625, start=29.0)[0].duration == pytest.approx(31.0)
 
 
+def test_tasks_name_absolute_files(tmp_path, monkeypatch):
+    """Workers may run in another directory (a Dask worker's cwd): every task path is absolute."""
+    monkeypatch.chdir(SCENES[0].parent.parent)
+    task = plan(scene_specs(["scenes/sun-e-01.toml"], **WINDOW), Path("rel-out"))[0]
+    assert task.h5.is_absolute() and task.spec.path.is_absolute() and task.progress.is_absolute()
+    assert task.h5 == (SCENES[0].parent.parent / "rel-out" / "sun-e-01.h5").resolve()
+
+
 # ---- executors give the serial files -----------------------------------------------------------
 
 def test_serial_run_writes_files_and_manifest(serial):
