@@ -20,7 +20,9 @@ already has, so the file's events are those of an uninterrupted run); a partial 
 fingerprint is discarded. A complete file with another fingerprint (or not a sunsim file) is an
 existing result of a different run: replaced only with ``force``, else a SunsimError before any
 work. Every scene is deterministic from its seed, so serial, pool and cluster runs write
-byte-identical files; with Dask, OUTDIR must be on a file system the workers share.
+byte-identical files; with Dask, OUTDIR must be on a file system the workers share. The code
+enters the fingerprint by its version only (as in :meth:`sunsim.pipeline.Run.fingerprint`):
+in a source tree being edited, use ``force`` or a new OUTDIR after changing the pipeline.
 """
 
 from __future__ import annotations

@@ -134,7 +134,8 @@ def test_two_worker_dask_cluster_gives_identical_files(serial, tmp_path):
         assert events_of(tmp_path / "dask", r["scene"]) == events_of(out, r["scene"])
     assert digests(tmp_path / "dask") == digests(out)
     assert json.loads((tmp_path / "dask" / "manifest.json").read_text())["executor"].startswith("dask tcp://")
-    assert {name for name, _ in seen} <= {"sun-e-01", "sun-e-02"}  # progress came from the workers' files
+    # progress per scene came from the workers' progress files (each scene runs for seconds)
+    assert {name for name, _ in seen} == {"sun-e-01", "sun-e-02"} and {t for _, t in seen} == {0.05}
 
 
 # ---- resume ------------------------------------------------------------------------------------
