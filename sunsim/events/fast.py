@@ -51,6 +51,13 @@ __all__ = ["PIXEL_MAX", "PRM_FIELDS", "SEG", "check_segments", "n_segments", "pa
 PIXEL_MAX = 4096
 """Most events one pixel may emit in one step (the output buffer keeps this much headroom)."""
 
+DEFER_SAFETY = 0.9
+"""Deferral bands (:func:`process_step`) use this fraction of the provable no-event margin."""
+DEFER_HORIZON = 1.0
+"""Longest time [s] a deferral band holds; a pixel's own horizon is shorter when its high-pass
+baseline is far from its input (the baseline's drift over the horizon may use at most a quarter
+of the gap to the nearer threshold). The pixel is then visited and gets a new band."""
+
 (L_IN, L_F, HP, REF, REL, TN, RATE, T_LAST, C_ON, C_OFF, HOT, CTR, RAW) = range(13)
 """Columns of the state record (:data:`sunsim.events.pixel.RECORD_FIELDS`)."""
 PRM_FIELDS = ("gain", "dark", "esat32", "tau_a", "tau_b", "tau_hp", "inv_tau_hp", "leak_rate", "leak_slope", "shot_rate", "inv_shot_knee", "refractory")
@@ -97,6 +104,18 @@ def _cascade(lf0, b0, x0, x1, dt, inv_dt, tau, tau_h, em1h):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def _band_ok(lf, hp, l_in, ref, con, coff, d, drift):
+    """True if no input path inside [l_in − d, l_in + d] [ln] can make the pixel fire within the
+    deferral horizon: the low-pass stays in the hull [lo, hi] of its state and the band, and the
+    high-pass baseline moves by at most ``drift`` × its largest distance from that hull
+    (``drift`` = horizon / τ_hp), so s = l_f − b keeps inside (ref − c_off, ref + c_on)."""
+    lo = min(lf, l_in - d)
+    hi = max(lf, l_in + d)
+    dh = max(abs(lo - hp), abs(hi - hp)) * drift
+    return (lo - (hp + dh) > ref - coff) and (hi - (hp - dh) < ref + con)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _safe(lf, l_in, hp, ref, rel, con, coff, tau, inv_tau_hp, sat, t1):
     """Scalar twin of :func:`sunsim.events.pixel.safe_time`."""
     if sat:
@@ -121,7 +140,8 @@ def _safe(lf, l_in, hp, ref, rel, con, coff, tau, inv_tau_hp, sat, t1):
 
 @nb.njit(cache=True, error_model="numpy")
 def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, prm, width, height,
-                 changed, seg_next, seg_safe, ox, oy, ot, op, n, seg_start, stats, sub_dlog, sub_dt):
+                 changed, seg_next, seg_safe, ox, oy, ot, op, n, seg_start, stats, sub_dlog, sub_dt,
+                 e_lo, e_hi, e_prev, defer_dlog):
     """Advance every segment that needs it from t0 to t1; resumable: returns (n, segment, err).
 
     ``segment == n_segments`` when the step is complete; otherwise fewer than
@@ -143,6 +163,21 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     ln I over the step. Only the pixels that need them pay for short substeps, so the caller's
     steps (frames) can be long.
 
+    Deferral bands (``defer_dlog`` > 0 and ``tol`` > 0): after each update a pixel gets a band
+    [``e_lo``, ``e_hi``] [W/m²] of inputs under which it provably cannot fire for a horizon (at
+    most :data:`DEFER_HORIZON`) — the low-pass hull of its state and the band, with the high-pass
+    baseline's bounded drift, keeps s = l_f − b strictly between the thresholds
+    (:func:`_band_ok`) — shrunk by :data:`DEFER_SAFETY`, at most ``defer_dlog`` [ln] wide on each
+    side, never narrower than the static tolerance; the pixel is due again after the horizon. While
+    its input stays in the band the pixel is not updated (work only where the light changes
+    enough to matter); it is still visited when due (noise, end of refractory, relaxation) and
+    then takes any input change beyond ``tol``. Its noise rates are those of its held input,
+    within the band (≤ ``defer_dlog`` in ln I, a few % in rate). With ``defer_dlog`` > 0 a pixel that changed takes
+    the step as a ramp from its input at the previous frame ``e_prev`` (its true value at t0, not
+    the held one), so a deferred drift is not compressed into the last step (also when ``tol`` is
+    0, as in a run's last step). With ``defer_dlog`` ≤ 0 the ramp starts at the held input, as
+    the reference does.
+
     The pixel update is written out inline (not as a function taking arrays): numba reference-
     counts array arguments of calls, which would cost more than the update itself.
     """
@@ -162,6 +197,8 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     inf_i = np.int64(0x7FF0000000000000)
     next_i = seg_next.view(np.int64)
     safe_seg_i = seg_safe.view(np.int64)
+    band = defer_dlog > 0.0 and tol > 0.0  # deferral bands (a static tolerance is on)
+    ramp_prev = defer_dlog > 0.0  # ramps start at the previous frame (deferred inputs were not held)
     for sg in range(seg_start, height * nsx):
         full = changed[sg]
         if not full and seg_next[sg] > t1:
@@ -175,7 +212,20 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
         # pass A (branch-free): new inputs and candidates
         vh = e_held[b:b + w]
         vd = due_row[b:b + w]
-        if full:
+        if band:
+            ve = e1[b:b + w]
+            vlo = e_lo[b:b + w]
+            vhi = e_hi[b:b + w]
+            for j in range(w):
+                ch = vh[j]
+                cn = min(ve[j], esat) + np.float32(0.0)
+                satch = (cn >= esat) != (ch >= esat)
+                outside = (cn < vlo[j]) | (cn > vhi[j]) | satch
+                due = vd[j] <= t1
+                moved = outside | (due & ((abs(cn - ch) > tol * (ch + edark)) | satch))
+                c_new[j] = cn if moved else ch
+                cand[j] = outside | due
+        elif full:
             ve = e1[b:b + w]
             for j in range(w):
                 ch = vh[j]
@@ -220,12 +270,17 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                 # cross a threshold
                 raw0 = rec[p, RAW]
                 raw1 = np.float64(e1[p])
+                xs = l0  # the ramp's start [ln]: the held input, or the previous frame's (bands)
                 if c1 == ch:
                     u0 = u1 = l0
                     if sat1:
                         rec[p, RAW] = raw1
                 else:
-                    u0 = math.log(raw0 * gain + dark) if raw0 > ch else l0
+                    if ramp_prev:
+                        u0 = math.log(np.float64(e_prev[p]) * gain + dark)
+                        xs = min(u0, lsat)
+                    else:
+                        u0 = math.log(raw0 * gain + dark) if raw0 > ch else l0
                     u1 = math.log(raw1 * gain + dark) if sat1 else l1
                     rec[p, RAW] = raw1
                 nsub = 1
@@ -234,17 +289,17 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                     nsub = min(int(math.ceil(dl / sub_dlog)), 100000)
                 if dt > sub_dt and (c1 != ch or t_safe[p] <= t1):
                     nt = int(math.ceil(dt / sub_dt))
-                    if nt > nsub and rel <= t0 and tn > t1 and u0 == l0 and u1 == l1 and not sat1:
+                    if nt > nsub and rel <= t0 and tn > t1 and u0 == xs and u1 == l1 and not sat1:
                         # no event possible in the step: a first-order low-pass stays within the
                         # hull of its start and its input, so s = l_f - b is bounded by these
-                        lf_lo = min(lf, min(l0, l1))
-                        lf_hi = max(lf, max(l0, l1))
+                        lf_lo = min(lf, min(xs, l1))
+                        lf_hi = max(lf, max(xs, l1))
                         if lf_lo - max(hp, lf_hi) > ref - c_off and lf_hi - min(hp, lf_lo) < ref + c_on:
                             nt = nsub
                     nsub = max(nsub, nt)
                 e1h = em1h if nsub == 1 else math.expm1(-(dt / nsub) / tau_hp)
                 tb = t0
-                xb = l0
+                xb = xs
                 tau = 0.0
                 for k in range(nsub):
                     last = k == nsub - 1
@@ -334,6 +389,34 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                     hp = hp1
                 ts = _safe(lf, l1, hp, ref, rel, c_on, c_off, tau, inv_tau_hp, sat1, t1)
                 due = rel if rel > t1 else min(ts, tn)
+                if band:
+                    lo = hi = c1  # no deferral: any change beyond the tolerance updates
+                    gap = min(ref + c_on - (lf - hp), (lf - hp) - (ref - c_off))
+                    if not sat1 and rel <= t1 and gap > 0.0:
+                        # the horizon over which the high-pass baseline may use a quarter of the
+                        # smaller gap to a threshold, then the widest symmetric band ±d [ln] around
+                        # l1 (≤ defer_dlog) that keeps s strictly inside over it, by bisection
+                        reach = max(abs(lf - hp), abs(l1 - hp)) + defer_dlog
+                        horizon = min(DEFER_HORIZON, 0.25 * gap * tau_hp / reach)
+                        drift = horizon * inv_tau_hp
+                        d = defer_dlog
+                        if not _band_ok(lf, hp, l1, ref, c_on, c_off, d, drift):
+                            d_ok, d_bad = 0.0, d
+                            for _ in range(10):
+                                mid = 0.5 * (d_ok + d_bad)
+                                if _band_ok(lf, hp, l1, ref, c_on, c_off, mid, drift):
+                                    d_ok = mid
+                                else:
+                                    d_bad = mid
+                            d = d_ok
+                        d *= DEFER_SAFETY
+                        if d > 0.0:
+                            hi = np.float32((math.exp(l1 + d) - dark) / gain)
+                            lo = np.float32(max((math.exp(l1 - d) - dark) / gain, 0.0))
+                            due = min(due, t1 + horizon)
+                    tol_band = tol * (c1 + edark)
+                    e_hi[p] = max(hi, c1 + tol_band)
+                    e_lo[p] = min(lo, c1 - tol_band)
                 rec[p, L_IN] = l1
                 rec[p, L_F] = lf
                 rec[p, HP] = hp

@@ -128,18 +128,69 @@ def _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio):
                 ratio[0] = max(ratio[0], _segment_ratio(e1, e_held, esat, edark, tol, b, min(b + SEG, row + width), buf))
 
 
-def check_segments(e1, e_held, esat, edark, tol, width, height, changed):
+@nb.njit(cache=True, error_model="numpy")
+def _segment_ratio_band(e1, e_held, e_lo, e_hi, esat, edark, i0, i1):
+    """Largest |Δc|/(min(c) + E_dark) over pixels i0..i1−1 outside their deferral band."""
+    m = np.float32(0.0)
+    for j in range(i0, i1):
+        c1 = min(e1[j], esat)
+        ch = e_held[j]
+        if (c1 < e_lo[j]) | (c1 > e_hi[j]) | ((c1 >= esat) != (ch >= esat)):
+            m = max(m, abs(c1 - ch) / (min(c1, ch) + edark))
+    return m
+
+
+@nb.njit(cache=True, fastmath=True)
+def _flag_band(e1, e_held, e_lo, e_hi, esat, edark, width, height, changed, ratio):
+    """Flag segments where some clipped input leaves its pixel's deferral band [e_lo, e_hi] or a
+    pixel enters or leaves saturation (a branch-free count per segment, vectorised over full
+    segments); ``ratio[0]`` receives the largest |Δc|/(min(c) + E_dark) of those pixels,
+    computed in flagged segments while in cache."""
+    nsx = (width + SEG - 1) // SEG
+    full = width // SEG
+    one = np.float32(1.0)
+    zero = np.float32(0.0)
+    for y in range(height):
+        row = y * width
+        for sx in range(nsx):
+            b = row + sx * SEG
+            acc = zero
+            if sx < full:
+                ve = e1[b:b + SEG]
+                vh = e_held[b:b + SEG]
+                vlo = e_lo[b:b + SEG]
+                vhi = e_hi[b:b + SEG]
+                for j in range(SEG):
+                    c1 = min(ve[j], esat)
+                    ch = vh[j]
+                    out = (c1 < vlo[j]) | (c1 > vhi[j]) | ((c1 >= esat) != (ch >= esat))
+                    acc += one if out else zero
+            else:
+                for i in range(b, row + width):
+                    c1 = min(e1[i], esat)
+                    ch = e_held[i]
+                    out = (c1 < e_lo[i]) | (c1 > e_hi[i]) | ((c1 >= esat) != (ch >= esat))
+                    acc += one if out else zero
+            changed[y * nsx + sx] = acc > zero
+            if acc > zero:
+                ratio[0] = max(ratio[0], _segment_ratio_band(e1, e_held, e_lo, e_hi, esat, edark, b, min(b + SEG, row + width)))
+
+
+def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=None, e_hi=None):
     """Flag changed segments (bool, in place) and return the largest relative input change.
 
     ``tol == 0``: exact (any bit of the clipped float32 input differs); otherwise a pixel counts
-    as changed when |Δc| > tol · (c_held + E_dark), c the clipped irradiance [W/m²]. The ratio
-    |Δc|/(min(c) + E_dark) is evaluated in flagged segments only.
+    as changed when |Δc| > tol · (c_held + E_dark), c the clipped irradiance [W/m²], or, with
+    per-pixel deferral bands ``e_lo``/``e_hi`` [W/m²] (see :func:`sunsim.events.fast.process_step`),
+    when it leaves its band. The ratio |Δc|/(min(c) + E_dark) is evaluated over the changed pixels.
     Raises ValueError for NaN or negative irradiance (checked in the exact pass only).
     """
     ratio = np.zeros(1, np.float32)
     if tol == 0:
         if _flag_exact(e1, e_held, np.float32(esat).view(np.uint32), esat, edark, width, height, changed, ratio) and _bad_input(e1):
             raise ValueError("irradiance must be >= 0 and not NaN")
+    elif e_lo is not None:
+        _flag_band(e1, e_held, e_lo, e_hi, esat, edark, width, height, changed, ratio)
     else:
         _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio)
     return float(ratio[0])

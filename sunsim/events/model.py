@@ -72,10 +72,14 @@ class PixelArray:
         input changes or it may cross a threshold, at most ``sub_dt`` long. The fast path
         chooses them per pixel (:func:`sunsim.events.fast.process_step`); the numpy reference
         splits the whole step into the largest count any pixel needs (same model, finer steps).
+    defer_dlog:
+        Fast path with a static tolerance only: per-pixel deferral bands at most ``defer_dlog``
+        [ln] wide on each side, inside which a pixel provably cannot fire and is left alone
+        (0 = off; see :func:`sunsim.events.fast.process_step`).
     """
 
     def __init__(self, params: PixelParams, seed: int = 0, backend: str = "auto", static_tolerance: float = 0.0,
-                 sub_dlog: float = math.inf, sub_dt: float = math.inf):
+                 sub_dlog: float = math.inf, sub_dt: float = math.inf, defer_dlog: float = 0.0):
         self.params = params
         self.seed = int(seed)
         self.backend = _choose(backend)
@@ -83,6 +87,9 @@ class PixelArray:
         if not (sub_dlog > 0 and sub_dt > 0):
             raise ValueError("sub_dlog and sub_dt must be > 0 (inf = no substeps)")
         self.sub_dlog, self.sub_dt = float(sub_dlog), float(sub_dt)
+        if not defer_dlog >= 0:
+            raise ValueError("defer_dlog must be >= 0 ln")
+        self.defer_dlog = float(defer_dlog)
         self.consts: PixelConstants = draw_constants(params, self.seed)
         self.state: PixelState | None = None
         self._checked = False
@@ -100,6 +107,10 @@ class PixelArray:
             p = self.params
             segment_minima(self.state.t_due, p.width, p.height, self._seg_next)
             self._seg_safe[:] = np.inf
+            # deferral bands start empty (any change updates) and the previous frame is e0
+            self._e_lo = self.state.e_held.copy()
+            self._e_hi = self.state.e_held.copy()
+            self._e_prev = self._flat(e0_w_m2).copy()
 
     @property
     def t(self) -> float:
@@ -115,8 +126,10 @@ class PixelArray:
 
         e1 = self._flat(e1_w_m2)
         p = self.params
+        bands = self._bands_on()
         mr = check_segments(e1, st.e_held, self._esat32, self._edark32, np.float32(self.static_tolerance),
-                            p.width, p.height, self._changed)
+                            p.width, p.height, self._changed, self._e_lo if bands else None,
+                            self._e_hi if bands else None)
         self._checked = True
         return float(mr)
 
@@ -199,6 +212,9 @@ class PixelArray:
         self._ot = np.empty(cap, np.int64)
         self._op = np.empty(cap, np.int8)
 
+    def _bands_on(self) -> bool:
+        return self.defer_dlog > 0 and self.static_tolerance > 0
+
     def _flat(self, e: np.ndarray) -> np.ndarray:
         e = np.ascontiguousarray(e, dtype=np.float32).reshape(-1)
         if e.size != self.params.n_pixels:
@@ -222,7 +238,8 @@ class PixelArray:
                 e1, st.t, float(t1), em1h, np.float32(self.static_tolerance), self._edark32,
                 st.record, st.e_held, st.t_due, st.t_safe, c.key,
                 self._prm, p.width, p.height, self._changed, self._seg_next, self._seg_safe,
-                self._ox, self._oy, self._ot, self._op, 0, seg, stats, self.sub_dlog, self.sub_dt)
+                self._ox, self._oy, self._ot, self._op, 0, seg, stats, self.sub_dlog, self.sub_dt,
+                self._e_lo, self._e_hi, self._e_prev, self.defer_dlog)
             if err:
                 raise RuntimeError(f"a pixel emitted more than {PIXEL_MAX} events in one step; use a shorter maximum step")
             if n:
@@ -233,6 +250,8 @@ class PixelArray:
                 break
         st.t = float(t1)
         self._checked = False
+        if self.defer_dlog > 0:
+            np.copyto(self._e_prev, e1)  # the ramps of the next step start at this frame
         if len(parts) == 1:
             events = parts[0]
         elif parts:  # rare: the buffer was emptied mid-step; merge the sorted parts

@@ -109,6 +109,10 @@ class FrameSteps(StepPolicy):
     slow_dlog: float = 0.05
     """Frames whose largest change is below this [ln] may grow up to ``dt_max`` (slow flare and
     ghost drift: a linear ramp in ln I follows it closely over the longer frame)."""
+    defer_dlog: float = 0.1
+    """Half-width [ln] of the per-pixel deferral bands of the fast path (0 = off): with a static
+    tolerance, a pixel whose input stays inside a band where it provably cannot fire is not
+    updated; see :func:`sunsim.events.fast.process_step`."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -220,7 +224,8 @@ class EventSimulator:
         self.t_start, self.t_end, self.chunk = float(t_start), float(t_end), float(chunk)
         self.policy = policy
         self.static_tolerance = float(static_tolerance)
-        sub = dict(sub_dlog=policy.max_dlog, sub_dt=policy.timing_tolerance) if isinstance(policy, FrameSteps) else {}
+        sub = (dict(sub_dlog=policy.max_dlog, sub_dt=policy.timing_tolerance, defer_dlog=policy.defer_dlog)
+               if isinstance(policy, FrameSteps) else {})
         self.pixels = PixelArray(params, seed=seed, backend=backend, static_tolerance=static_tolerance, **sub)
         self.readout = ReadoutLimiter(params.max_event_rate, params.readout_policy, params.drop_window) if readout else None
         cfg = HotPixelFilterConfig() if hot_pixel_filter is True else (hot_pixel_filter or None)

@@ -47,10 +47,11 @@ class _Recorder:
 
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory):
-    """A pipeline run (scene 1, sun crossing at 29 s, 1/8 preview, two chunks) written as
+    """A pipeline run (scene 1 as the Sun enters the sensor at 25.6 s, 1/8 preview, two chunks, with
+    rejected proposals) written as
     ``simulate`` writes it, with the frames its event stage evaluated at the accepted times."""
     scene = sunsim.load_scene(scene_path(1))
-    r = run(scene, start=29.0, duration=0.06, resolution_scale=0.125, options=RunOptions(annotate_ghosts=False))
+    r = run(scene, start=25.6, duration=0.06, resolution_scale=0.125, options=RunOptions(annotate_ghosts=False))
     rec = _Recorder(r.source.irradiance)
     r.source = replace(r.source, irradiance=rec)
     path = tmp_path_factory.mktemp("rendered") / "simulate.h5"
@@ -63,7 +64,7 @@ def rendered(tmp_path_factory):
 def test_the_frames_a_run_rendered_give_its_events_bit_for_bit(rendered):
     scene, r, path, frames, times, sti = rendered
     ref = read_events(path)
-    assert ref.size > 500 and times.size > 30 and (times[-1], times[0]) == (29.06, 29.0)
+    assert ref.size > 500 and times.size > 30 and (times[-1], times[0]) == (25.66, 25.6)
     assert len(rendered[1].source.irradiance.calls) > times.size  # the run rejected some proposals
     fr = events_from_frames(frames, times, sensor=scene.sensor, bias_set=scene.bias, seed=scene.seed,
                             short_term_instability=sti)
