@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sunsim.backend import mitsuba
+from sunsim.optics.mechanics import tube
 
 SENSOR_SIZE_MM = (6.221, 3.499)
 """Active area of the IMX636 [mm] (1280 × 720 × 4.86 µm), drawn as the sensor rectangle."""
@@ -122,21 +123,6 @@ def _annulus(r_in: float, r_out: float, z: float, sectors: int, phi_range: float
     return np.stack([r * np.cos(p), r * np.sin(p), np.full(r.shape, z)], -1), f
 
 
-def _tube(radius: float, z0: float, z1: float, sectors: int, phi_range: float, rows: int = 1):
-    closed = phi_range >= 2 * math.pi - 1e-12
-    nphi = sectors if closed else sectors + 1
-    phis = np.linspace(0.0, phi_range, sectors, endpoint=False) if closed else np.linspace(0.0, phi_range, nphi)
-    zs = np.linspace(z0, z1, rows + 1)
-    v = np.array([(radius * math.cos(p), radius * math.sin(p), z) for z in zs for p in phis])
-    f = []
-    for i in range(rows):
-        for j in range(sectors):
-            a, b = i * nphi + j, i * nphi + (j + 1) % nphi
-            c, d = (i + 1) * nphi + j, (i + 1) * nphi + (j + 1) % nphi
-            f += [(a, b, d), (a, d, c)]
-    return v, np.asarray(f, dtype=np.uint32)
-
-
 def half_mesh(v: NDArray[np.float64], f: NDArray[np.uint32]) -> tuple[NDArray[np.float64], NDArray[np.uint32]]:
     """The triangles of a mesh with every vertex at y ≥ 0 (a cut-away of a closed part)."""
     keep = np.all(v[f][:, :, 1] >= -1e-9, axis=1)
@@ -218,7 +204,7 @@ def scene_dict(lens, stop_radius_mm: float | None = None, *, rings: int = 48, se
         va, fa = _annulus(r_stop, rb, s.z_mm, sectors, phi)
         out["stop"] = _mesh("stop", va, fa, None, black)
     z_end = surfaces[lens.cover_glass_indices[0]].z_mm
-    vt, ft = _tube(rb, 0.0, z_end, sectors, phi, rows=8)
+    vt, ft = tube(rb, 0.0, z_end, sectors, phi, rows=8)
     out["barrel"] = _mesh("barrel", vt, ft, None, {"type": "twosided", "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.12, 0.12, 0.13]}}})
     w, h = SENSOR_SIZE_MM
     out["sensor"] = {
