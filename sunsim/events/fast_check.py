@@ -129,23 +129,25 @@ def _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _segment_ratio_band(e1, e_held, e_lo, e_hi, esat, edark, i0, i1):
-    """Largest |Δc|/(min(c) + E_dark) over pixels i0..i1−1 outside their deferral band."""
+def _segment_ratio_band(e1, e_held, e_lo, e_hi, e_prev, esat, edark, i0, i1):
+    """Largest |Δc|/(min(c) + E_dark) over pixels i0..i1−1 outside their deferral band, Δc taken
+    from the previous frame ``e_prev`` (where these pixels' ramps start), not the held input."""
     m = np.float32(0.0)
     for j in range(i0, i1):
         c1 = min(e1[j], esat)
         ch = e_held[j]
         if (c1 < e_lo[j]) | (c1 > e_hi[j]) | ((c1 >= esat) != (ch >= esat)):
-            m = max(m, abs(c1 - ch) / (min(c1, ch) + edark))
+            cp = min(e_prev[j], esat)
+            m = max(m, abs(c1 - cp) / (min(c1, cp) + edark))
     return m
 
 
 @nb.njit(cache=True, fastmath=True)
-def _flag_band(e1, e_held, e_lo, e_hi, esat, edark, width, height, changed, ratio):
+def _flag_band(e1, e_held, e_lo, e_hi, e_prev, esat, edark, width, height, changed, ratio):
     """Flag segments where some clipped input leaves its pixel's deferral band [e_lo, e_hi] or a
     pixel enters or leaves saturation (a branch-free count per segment, vectorised over full
-    segments); ``ratio[0]`` receives the largest |Δc|/(min(c) + E_dark) of those pixels,
-    computed in flagged segments while in cache."""
+    segments); ``ratio[0]`` receives the largest |Δc|/(min(c) + E_dark) of those pixels from the
+    previous frame, computed in flagged segments while in cache."""
     nsx = (width + SEG - 1) // SEG
     full = width // SEG
     one = np.float32(1.0)
@@ -173,16 +175,19 @@ def _flag_band(e1, e_held, e_lo, e_hi, esat, edark, width, height, changed, rati
                     acc += one if out else zero
             changed[y * nsx + sx] = acc > zero
             if acc > zero:
-                ratio[0] = max(ratio[0], _segment_ratio_band(e1, e_held, e_lo, e_hi, esat, edark, b, min(b + SEG, row + width)))
+                ratio[0] = max(ratio[0], _segment_ratio_band(e1, e_held, e_lo, e_hi, e_prev, esat, edark, b,
+                                                             min(b + SEG, row + width)))
 
 
-def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=None, e_hi=None):
+def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=None, e_hi=None, e_prev=None):
     """Flag changed segments (bool, in place) and return the largest relative input change.
 
     ``tol == 0``: exact (any bit of the clipped float32 input differs); otherwise a pixel counts
     as changed when |Δc| > tol · (c_held + E_dark), c the clipped irradiance [W/m²], or, with
     per-pixel deferral bands ``e_lo``/``e_hi`` [W/m²] (see :func:`sunsim.events.fast.process_step`),
-    when it leaves its band. The ratio |Δc|/(min(c) + E_dark) is evaluated over the changed pixels.
+    when it leaves its band. The ratio |Δc|/(min(c) + E_dark) is evaluated over the changed pixels
+    (with bands: from the previous frame ``e_prev``, where their ramps start — the change a
+    step's ramp must follow).
     Raises ValueError for NaN or negative irradiance (checked in the exact pass only).
     """
     ratio = np.zeros(1, np.float32)
@@ -190,7 +195,7 @@ def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=No
         if _flag_exact(e1, e_held, np.float32(esat).view(np.uint32), esat, edark, width, height, changed, ratio) and _bad_input(e1):
             raise ValueError("irradiance must be >= 0 and not NaN")
     elif e_lo is not None:
-        _flag_band(e1, e_held, e_lo, e_hi, esat, edark, width, height, changed, ratio)
+        _flag_band(e1, e_held, e_lo, e_hi, e_prev, esat, edark, width, height, changed, ratio)
     else:
         _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio)
     return float(ratio[0])

@@ -129,7 +129,7 @@ class PixelArray:
         bands = self._bands_on()
         mr = check_segments(e1, st.e_held, self._esat32, self._edark32, np.float32(self.static_tolerance),
                             p.width, p.height, self._changed, self._e_lo if bands else None,
-                            self._e_hi if bands else None)
+                            self._e_hi if bands else None, self._e_prev if bands else None)
         self._checked = True
         return float(mr)
 

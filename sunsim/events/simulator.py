@@ -336,7 +336,10 @@ class EventSimulator:
             return pol.dt
         if isinstance(pol, FrameSteps):
             if dlog < pol.slow_dlog:
-                dt = pol.dt_max
+                # a slow frame may grow, but only as far as its change is predicted to stay slow
+                # (growing straight to dt_max made every other proposal a rejection when the
+                # change is just below slow_dlog)
+                dt = pol.dt_max if dlog <= 0 else min(pol.dt_max, max(pol.frame_interval, pol.safety * pol.slow_dlog * step / dlog))
             else:
                 dt = min(pol.frame_interval, pol.safety * pol.frame_dlog * step / dlog)
             return min(max(dt, pol.dt_min), pol.dt_max, pol.growth * step)
