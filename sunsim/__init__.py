@@ -12,8 +12,9 @@ The scripting API mirrors the CLI::
     result = sunsim.benchmark("s.h5")               # the Sun-E method and TFS, the paper's metrics
     comparison = sunsim.validate("real.h5", "s.h5") # statistic by statistic, the first is the reference
 
-Importing sunsim is cheap: the stages (and Mitsuba/Dr.Jit, after the libLLVM check of
-:mod:`sunsim.backend`) load when one of these functions is first used.
+Importing sunsim loads the configs and the scene stage only; the other stages (and
+Mitsuba/Dr.Jit, after the libLLVM check of :mod:`sunsim.backend`) load when one of these
+functions is first used.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 from sunsim.core.errors import ConfigError, SunsimError
 from sunsim.core.version import __version__
+from sunsim.scene import load_scene, telemetry
 
 if TYPE_CHECKING:
     import numpy as np
@@ -33,20 +35,6 @@ if TYPE_CHECKING:
     from sunsim.validation.compare import Comparison
 
 
-def load_scene(path: str | Path) -> Scene:
-    """Load and validate a scene TOML file with the lens and sensor files it references."""
-    from sunsim.scene import load_scene as _load
-
-    return _load(path)
-
-
-def telemetry(scene: Scene, times: Any = None) -> Any:
-    """Ground truth of ``scene`` at ``times`` [s] (default: every 0.1 s telemetry sample)."""
-    from sunsim.scene import telemetry as _telemetry
-
-    return _telemetry(scene, times)
-
-
 def render(scene: Scene, t: float, *, resolution_scale: float = 1.0, **settings: Any) -> RenderResult:
     """The sensor irradiance [W/m²] of ``scene`` at scene time ``t`` [s]: ``irradiance``, its
     parts ``direct``, ``ghosts``, ``scatter`` and the tracer's ``ghost_annotations``.
@@ -54,25 +42,6 @@ def render(scene: Scene, t: float, *, resolution_scale: float = 1.0, **settings:
     from sunsim.optics.render import Renderer
 
     return Renderer(scene, resolution_scale, **settings).irradiance_at(float(t))
-
-
-def simulate(scene: Scene, path: str | Path, *, start: float = 0.0, duration: float | None = None,
-             resolution_scale: float = 1.0, options: Any = None, resume: bool = False, progress: Any = None) -> Any:
-    """Simulate ``scene`` into a Sun-E-layout HDF5 event file; see :func:`sunsim.pipeline.simulate`."""
-    from sunsim.pipeline import simulate as _simulate
-
-    return _simulate(scene, path, start=start, duration=duration, resolution_scale=resolution_scale, options=options,
-                     resume=resume, progress=progress)
-
-
-def events_from_frames(frames: Any, times: Any = None, **kwargs: Any) -> Any:
-    """IMX636 events of a frame sequence (array, path to a stack, image folder or video) at
-    ``times`` [s] (or ``fps=``), an iterable of event chunks; see
-    :func:`sunsim.pipeline.frames.events_from_frames` for ``sensor``, ``bias_set``, ``seed``,
-    ``input``, ``scale``, ``fit`` and ``options``."""
-    from sunsim.pipeline.frames import events_from_frames as _events
-
-    return _events(frames, times, **kwargs)
 
 
 def read_events(path: str | Path) -> np.ndarray:
@@ -106,12 +75,17 @@ def validate(reference: Any, *others: Any, report: str | Path | None = None, **k
     return comparison
 
 
-def __getattr__(name: str) -> Any:
-    # the pipeline's option type and run generator, without importing the stages up front
-    if name in ("RunOptions", "run"):
-        import sunsim.pipeline as pipeline
+_LAZY = {"simulate": "sunsim.pipeline", "run": "sunsim.pipeline", "RunOptions": "sunsim.pipeline",
+         "events_from_frames": "sunsim.pipeline.frames"}
+"""Names served from the pipeline on first use (``sunsim.pipeline.simulate`` etc. themselves),
+so that importing sunsim does not load the pixel model and the renderer."""
 
-        return getattr(pipeline, name)
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'sunsim' has no attribute {name!r}")
 
 

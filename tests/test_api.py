@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 
 from sunsim_testpaths import REPO
@@ -36,4 +35,4 @@ def test_the_readme_example_runs(tmp_path, monkeypatch):
     assert namespace["events"].size > 0
     assert namespace["comparison"].passed
     assert set(namespace["result"].methods) == {"sun-e", "tfs"}
-    assert os.path.basename(namespace["result"].methods["tfs"].track.method) == "tfs"
+    assert namespace["result"].methods["tfs"].track.method == "tfs"
