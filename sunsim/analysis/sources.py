@@ -56,26 +56,13 @@ def as_source(obj: SourceLike, resolution: tuple[int, int] | None = None) -> Eve
     raise SunsimError(f"cannot read events from a {type(obj).__name__}")
 
 
-def own_table(src: EventSource, name: str) -> dict[str, np.ndarray] | None:
-    """The ``telemetry`` or ``ghosts`` table stored in a sunsim HDF5 file (None otherwise)."""
-    if src.format != "sunsim-h5":  # an export's ground-truth sidecar, if any
-        return src.table(name) if name == "telemetry" else None
-    from sunsim.io.events_h5 import read_table
-
-    try:
-        cols, _ = read_table(src.path, name)
-    except SunsimError:
-        return None
-    return cols if cols and any(np.asarray(v).size for v in cols.values()) else None
-
-
 def resolve_table(value: Any, src: EventSource, name: str) -> Any:
     """A telemetry/ghost table: ``value`` if it is a table, read from a CSV path (telemetry),
     or the file's own table when ``value`` is None; ``False`` means none."""
     if value is False:
         return None
     if value is None:
-        return own_table(src, name)
+        return src.table(name)  # a sunsim file's own table, or an export's ground-truth sidecar
     if isinstance(value, (str, Path)):
         if name != "telemetry":
             raise SunsimError(f"{value}: ghost annotations can only come from a sunsim file or a mapping")

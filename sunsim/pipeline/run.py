@@ -178,7 +178,7 @@ class Run:
                               seed=scene.seed, options=opts,
                               short_term_instability=float(ins.short_term) if ins is not None else 0.0)
         st.sim = sim.stats
-        st.stage_s["setup"] += time.perf_counter() - wall0 - st.stage_s["optics"]
+        st.stage_s["setup"] += time.perf_counter() - wall0  # nothing is rendered before the first chunk
         tel_times = self.telemetry_times
         inside = (tel_times[(tel_times >= self.t_start) & (tel_times <= self.t_end)] if opts.annotate_ghosts
                   else tel_times[:0])
