@@ -12,9 +12,9 @@ pool, a Dask cluster). Layout of OUTDIR::
     OUTDIR/.progress/<name>.json    progress of a running scene (:mod:`~.dataset_files`)
     OUTDIR/manifest.csv, .json      one row per scene: file, status, events, wall time, ...
 
-Resumable per scene: the fingerprint (:func:`task_fingerprint`: the scene, lens and sensor file
-texts and the validated scene, the window, the resolution scale, the run options and the sunsim
-version) decides what a rerun does with what it finds. A complete file with the same fingerprint
+Resumable per scene: the fingerprint (:func:`task_fingerprint`, the pipeline's
+:func:`~sunsim.pipeline.run.run_fingerprint` of the scene's run: the scene, lens and sensor file
+texts, the window, the resolution scale, the seed, the run options and the sunsim version) decides what a rerun does with what it finds. A complete file with the same fingerprint
 is kept; a partial file with the same fingerprint is resumed (the writer skips the events it
 already has, so the file's events are those of an uninterrupted run); a partial with another
 fingerprint is discarded. A complete file with another fingerprint (or not a sunsim file) is an
@@ -180,13 +180,10 @@ def options_fields(options: RunOptions | None) -> dict[str, Any]:
 
 def task_fingerprint(scene: Scene, spec: SceneSpec, options: RunOptions) -> str:
     """The digest of what a scene's events depend on (see the module docstring)."""
-    from sunsim.core.version import __version__
-    from sunsim.io.fingerprint import fingerprint
-    from sunsim.io.formats.scene_meta import scene_config_texts
+    from sunsim.pipeline.run import run_fingerprint
 
-    return fingerprint({"kind": "sunsim-dataset-scene", "configs": scene_config_texts(scene), "start_s": spec.start,
-                        "duration_s": spec.duration, "resolution_scale": spec.resolution_scale,
-                        "options": options.describe(), "sunsim_version": __version__})
+    start = float(spec.start)
+    return run_fingerprint(scene, start, start + float(spec.duration), spec.resolution_scale, options)  # as Run's window
 
 
 def recorded(path: Path) -> tuple[str | None, bool, int] | None:
@@ -243,7 +240,7 @@ def run_scene(task: SceneTask) -> Record:
         try:
             r = run(sp.scene(), start=sp.start, duration=sp.duration, resolution_scale=sp.resolution_scale,
                     options=RunOptions(**task.options))
-            summary = write(r, task.h5, resume=resume, progress=bar.update, fingerprint=task.fingerprint)
+            summary = write(r, task.h5, resume=resume, progress=bar.update)
         finally:
             bar.close()
     except Exception as exc:  # noqa: BLE001 - one scene's failure is its row, not the dataset's end

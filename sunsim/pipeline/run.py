@@ -84,6 +84,20 @@ def ghost_table(renderer: Any, times: np.ndarray) -> dict[str, np.ndarray]:
     return {k: np.asarray(v, dtype=np.int64 if k in ("ghost_id", "surface_a", "surface_b") else np.float64) for k, v in rows.items()}
 
 
+def run_fingerprint(scene: Any, t_start: float, t_end: float, resolution_scale: float,
+                    options: RunOptions | None = None) -> str:
+    """Digest of everything a run's events depend on — the scene, lens and sensor files' texts,
+    the window [``t_start``, ``t_end``] [s], the resolution scale, the seed, the options and the
+    code version (:func:`sunsim.io.fingerprint.fingerprint`) — without preparing the run."""
+    from sunsim.core.version import __version__
+    from sunsim.io.fingerprint import fingerprint
+    from sunsim.io.formats.scene_meta import scene_config_texts
+
+    return fingerprint({"configs": scene_config_texts(scene), "t_start_s": float(t_start), "t_end_s": float(t_end),
+                        "resolution_scale": float(resolution_scale), "seed": scene.seed,
+                        "options": (options or RunOptions()).describe(), "sunsim_version": __version__})
+
+
 def _binned(tel: Any, meta: dict[str, Any], s: float) -> tuple[Any, dict[str, Any]]:
     """Telemetry pixel columns and intrinsics in the pixels of a binned preview sensor (scale s)."""
     k = np.asarray(meta["K"], dtype=np.float64).copy()
@@ -152,15 +166,8 @@ class Run:
         self.stats.stage_s["setup"] = time.perf_counter() - wall0
 
     def fingerprint(self) -> str:
-        """Digest of everything the run's events depend on: the scene, lens and sensor files'
-        texts, the window [s], the resolution scale, the seed, the options and the code version
-        (:func:`sunsim.io.fingerprint.fingerprint`). A partial file resumes only under the same."""
-        from sunsim.core.version import __version__
-        from sunsim.io.fingerprint import fingerprint
-
-        return fingerprint({"configs": self.configs, "t_start_s": self.t_start, "t_end_s": self.t_end,
-                            "resolution_scale": self.resolution_scale, "seed": self.scene.seed,
-                            "options": self.options.describe(), "sunsim_version": __version__})
+        """This run's :func:`run_fingerprint`. A partial file resumes only under the same."""
+        return run_fingerprint(self.scene, self.t_start, self.t_end, self.resolution_scale, self.options)
 
     @property
     def renderer(self) -> Any:

@@ -89,15 +89,13 @@ def write(run: Run, path: str | Path, *, resume: bool = False, progress: Progres
     the same run — the same :meth:`~sunsim.pipeline.run.Run.fingerprint` (scene files, window,
     scale, seed, options, code version); another is refused before any compute.
     ``progress(simulated s, events)`` is called after every chunk; ``writer_options`` go to
-    :class:`~sunsim.io.events_h5.EventWriter` (a ``fingerprint`` there replaces the run's, for a
-    caller that records a wider one, e.g. :mod:`sunsim.experiments.dataset`)."""
+    :class:`~sunsim.io.events_h5.EventWriter`."""
     from sunsim.io.events_h5 import EventWriter
 
     wall0 = time.perf_counter()
     w, h = run.resolution
-    fingerprint = writer_options.pop("fingerprint", None) or run.fingerprint()
     writer = EventWriter(path, (w, h), metadata=run.metadata, duration_s=run.t_end - run.t_start, resume=resume,
-                         fingerprint=fingerprint, **writer_options)
+                         fingerprint=run.fingerprint(), **writer_options)
     write_s = 0.0
     with writer:
         writer.set_config(**run.configs)

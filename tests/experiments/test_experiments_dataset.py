@@ -172,8 +172,9 @@ def _interrupted_partial(task, after_chunks: int) -> int:
         if len(calls) == after_chunks:
             raise KeyboardInterrupt
 
+    assert r.fingerprint() == task.fingerprint  # the dataset's task digest is its run's
     with pytest.raises(KeyboardInterrupt):
-        write(r, task.h5, fingerprint=task.fingerprint, chunk_events=64, progress=stop)
+        write(r, task.h5, chunk_events=64, progress=stop)
     return recorded(partial_path(task.h5))[2]
 
 
