@@ -98,6 +98,20 @@ def scale_option(value: float, what: str = "--scale") -> float:
     return value
 
 
+SOURCE_HELP = ("irradiance source: full (default: fast tracer, barrel flare), mechanics (the lens mechanics' clipping "
+               "and flare from Mitsuba-traced tables, minutes on first use, cached), no-scatter, direct-only, v2e-style")
+
+
+def source_option(name: str):
+    """:class:`~sunsim.pipeline.RunOptions` with the irradiance source ``name`` (checked)."""
+    from sunsim.core.errors import SunsimError
+    from sunsim.pipeline import RunOptions, source_names
+
+    if name not in source_names():
+        raise SunsimError(f"--source {name!r}: unknown; known: {', '.join(source_names())}")
+    return RunOptions(source=name)
+
+
 def scene_arg(name: Path) -> Path:
     """A scene argument: a path, or the name of a shipped scene (``sun-e-01``)."""
     from sunsim.core.data import find_config

@@ -9,11 +9,13 @@ from typing import Annotated
 import typer
 
 from sunsim.cli.common import (
+    SOURCE_HELP,
     app,
     console,
     err_console,
     number_option,
     scale_option,
+    source_option,
     time_option,
     user_errors,
 )
@@ -31,6 +33,7 @@ def dataset(
     workers: Annotated[int, typer.Option(help="local worker processes (1 = serial)")] = 1,
     scheduler: Annotated[str | None, typer.Option(help="Dask distributed scheduler address, e.g. tcp://host:8786 (OUTDIR shared with the workers)")] = None,
     force: Annotated[bool, typer.Option(help="replace results of a different run found in OUTDIR")] = False,
+    source: Annotated[str, typer.Option(help=SOURCE_HELP)] = "full",
 ) -> None:
     """Simulate every scene into OUTDIR/<scene>.h5 and write manifest.csv/json (scene, file,
     events, wall time, status). Finished scenes are kept and interrupted ones resumed when their
@@ -41,6 +44,7 @@ def dataset(
     from sunsim.experiments.dataset import run_dataset, scene_specs
 
     number_option(float(workers), "--workers", ge=1)
+    options = source_option(source)
     specs = scene_specs(scenes, start=time_option(start, "--start"), duration=time_option(duration, "--duration"),
                         centre=time_option(centre, "--centre"),
                         resolution_scale=None if scale is None else scale_option(scale))
@@ -82,7 +86,7 @@ def dataset(
         bar.update(overall, advance=1, info=", ".join(f"{n} {k}" for k, n in counts.items()))
 
     try:
-        rows = run_dataset(specs, output, workers=workers, scheduler=scheduler, force=force,
+        rows = run_dataset(specs, output, workers=workers, scheduler=scheduler, force=force, options=options,
                            on_scene=on_scene, on_progress=on_progress)
     except KeyboardInterrupt:
         stop()

@@ -9,6 +9,7 @@ import typer
 
 from sunsim.cli.common import (
     FORCE_HELP,
+    SOURCE_HELP,
     app,
     console,
     err_console,
@@ -17,6 +18,7 @@ from sunsim.cli.common import (
     scale_option,
     scene_arg,
     scene_inputs,
+    source_option,
     time_option,
     user_errors,
 )
@@ -108,7 +110,7 @@ def _guard_result(output: Path, inputs: list[Path], resume: bool, force: bool) -
         err_console.print(f"note: {partial.name} of an interrupted run is replaced (--resume would continue it)")
 
 
-def run_simulation(scene, output: Path, start: float, duration: float | None, scale: float, resume: bool):
+def run_simulation(scene, output: Path, start: float, duration: float | None, scale: float, resume: bool, options=None):
     """Simulate with a rich progress bar (Ctrl-C keeps the committed part for --resume)."""
     from rich.progress import (
         BarColumn,
@@ -130,7 +132,8 @@ def run_simulation(scene, output: Path, start: float, duration: float | None, sc
         def progress(t_done: float, n_events: int) -> None:
             bar.update(task, completed=t_done, events=n_events)
 
-        return simulate(scene, output, start=start, duration=end - start, resolution_scale=scale, resume=resume, progress=progress)
+        return simulate(scene, output, start=start, duration=end - start, resolution_scale=scale, options=options,
+                        resume=resume, progress=progress)
 
 
 @app.command()
@@ -143,6 +146,7 @@ def simulate(
     scale: Annotated[float, typer.Option(help="resolution scale, 1/64 .. 1 (1 = 1280x720; < 1: binned preview)")] = 1.0,
     resume: Annotated[bool, typer.Option(help="continue an interrupted run into the same file (same scene and options)")] = False,
     force: Annotated[bool, typer.Option(help="replace an existing result (never an input)")] = False,
+    source: Annotated[str, typer.Option(help=SOURCE_HELP)] = "full",
 ) -> None:
     """Simulate a scene into a Sun-E-layout HDF5 event file (optics → pixel model → file)."""
     from sunsim.scene import load_scene
@@ -150,8 +154,9 @@ def simulate(
     sc = load_scene(scene_arg(scene))
     t0, span = _window(sc, time_option(start, "--start"), time_option(duration, "--duration"))
     scale = scale_option(scale)
+    options = source_option(source)
     _guard_result(output, scene_inputs(sc), resume, force)
-    summary = run_simulation(sc, output, t0, span, scale, resume)
+    summary = run_simulation(sc, output, t0, span, scale, resume, options)
     span = summary.t_end - summary.t_start
     console.print(
         f"wrote {summary.path}: {summary.n_events:,} events ({summary.n_on:,} ON) in {span:g} s of scene, "

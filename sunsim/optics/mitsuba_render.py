@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -163,23 +164,96 @@ class ReferenceScene:
         a, b = t[flat], t[flat + 1]
         return a + (b - a) * fr
 
-    def scatter_sample(self, si, sel: NDArray[np.bool_], rng: np.random.Generator):
-        """Mitsuba BSDF samples at the hits ``sel``: (new directions (n, 3), weight (n,))."""
+    def aim_targets(self, p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """For points ``p`` (n, 3) [mm] on the mechanics: the bounding sphere (centre z [mm],
+        radius [mm], on the axis) of the next refracting surface's clear cap, or of the sensor,
+        towards the sensor (+z); radius 0 where there is none."""
+        z_lo, cz, rad = self._aim
+        k = np.searchsorted(z_lo, p[:, 2] + 1e-3, side="right")
+        has = k < len(z_lo)
+        kk = np.minimum(k, len(z_lo) - 1)
+        return np.where(has, cz[kk], 0.0), np.where(has, rad[kk], 0.0)
+
+    @cached_property
+    def _aim(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        lens = self.lens
+        rows = []
+        for k in range(lens.count):
+            optic = k == lens.sensor_index or self.n_before[k] != self.n_after[k]
+            if not optic:
+                continue
+            c, sa, z = float(lens.curvature[k]), float(lens.semi_aperture[k]), float(lens.z[k])
+            sag = c * sa * sa / (1.0 + math.sqrt(max(0.0, 1.0 - (c * sa) ** 2)))
+            rows.append((min(z, z + sag), z + 0.5 * sag, math.hypot(sa, 0.5 * sag)))
+        rows.sort()
+        a = np.array(rows, np.float64)
+        return np.maximum.accumulate(a[:, 0]), a[:, 1], a[:, 2]
+
+    def scatter_sample(self, si, sel: NDArray[np.bool_], rng: np.random.Generator, p: NDArray[np.float64] | None = None,
+                       aim: float = 0.0):
+        """Scattered directions at the hits ``sel`` (n, 3) and their weights f·cos/pdf (n,).
+
+        ``aim`` = 0: Mitsuba's BSDF sampling alone. ``aim`` > 0 (needs the hit points ``p``): a
+        one-sample mixture — with probability ``aim`` a direction uniform in the cone towards the
+        next refracting surface's (or the sensor's) bounding sphere (:meth:`aim_targets`), else a
+        BSDF sample — weighted by f·cos over the mixture's pdf (balance heuristic). Unbiased for
+        any ``aim`` < 1 (every direction the BSDF can scatter into keeps a positive pdf); most of
+        the cone's samples head where light can still reach the sensor, which BSDF sampling
+        alone hits a few times in 10³."""
         mi = mitsuba()
         import drjit as dr
 
         n = len(sel)
         ctx = mi.BSDFContext()
+        bsdf = si.bsdf()
+        m = np.zeros(n)
+        use_cone = np.zeros(n, bool)
+        if aim > 0 and p is not None:
+            cz, rad = self.aim_targets(p)
+            axis = np.c_[-p[:, :2], cz - p[:, 2]]
+            dist = np.linalg.norm(axis, axis=1)
+            ok = sel & (rad > 0) & (dist > 1.0001 * rad)
+            axis = axis / np.maximum(dist, 1e-30)[:, None]
+            cos_max = np.sqrt(np.clip(1.0 - (rad / np.maximum(dist, 1e-30)) ** 2, 0.0, 1.0))
+            m = np.where(ok, float(aim), 0.0)
+            use_cone = rng.random(n) < m
+            cz_ = 1.0 - rng.random(n) * (1.0 - cos_max)
+            sz_ = np.sqrt(np.maximum(0.0, 1.0 - cz_ * cz_))
+            ph = 2 * math.pi * rng.random(n)
+            helper = np.where((np.abs(axis[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+            e1 = np.cross(axis, helper)
+            e1 /= np.maximum(np.linalg.norm(e1, axis=1, keepdims=True), 1e-30)
+            e2 = np.cross(axis, e1)
+            cone_dir = (sz_ * np.cos(ph))[:, None] * e1 + (sz_ * np.sin(ph))[:, None] * e2 + cz_[:, None] * axis
         s1 = mi.Float(rng.random(n).astype(np.float32))
         s2 = mi.Point2f(rng.random(n).astype(np.float32), rng.random(n).astype(np.float32))
-        active = mi.Bool(sel)
-        bsdf = si.bsdf()
-        bs, weight = bsdf.sample(ctx, si, s1, s2, active)
+        bs, weight = bsdf.sample(ctx, si, s1, s2, mi.Bool(sel & ~use_cone))
         wo = si.to_world(bs.wo)
-        dr.eval(wo, weight)
+        dr.eval(wo, weight, bs.pdf)
         dirs = np.stack([wo.x.numpy(), wo.y.numpy(), wo.z.numpy()], -1).astype(np.float64)
         w = (weight.x.numpy() + weight.y.numpy() + weight.z.numpy()).astype(np.float64) / 3.0
-        return dirs, np.where(sel & np.isfinite(w), w, 0.0)
+        if not use_cone.any() and not m.any():
+            return dirs, np.where(sel & np.isfinite(w), w, 0.0)
+        pdf_b = bs.pdf.numpy().astype(np.float64)
+        value = w * pdf_b  # f·cos of the BSDF samples
+        if use_cone.any():
+            f32 = np.float32
+            cw = mi.Vector3f(*(np.ascontiguousarray(cone_dir[:, i], f32) for i in range(3)))
+            local = si.to_local(cw)
+            act = mi.Bool(use_cone)
+            ev = bsdf.eval(ctx, si, local, act)
+            pc = bsdf.pdf(ctx, si, local, act)
+            dr.eval(ev, pc)
+            ev = (ev.x.numpy() + ev.y.numpy() + ev.z.numpy()).astype(np.float64) / 3.0
+            dirs = np.where(use_cone[:, None], cone_dir, dirs)
+            value = np.where(use_cone, ev, value)
+            pdf_b = np.where(use_cone, pc.numpy().astype(np.float64), pdf_b)
+        inside = np.sum(dirs * axis, axis=1) >= cos_max
+        pdf_c = np.where(inside & (m > 0), 1.0 / (2 * math.pi * np.maximum(1.0 - cos_max, 1e-300)), 0.0)
+        mix = (1.0 - m) * pdf_b + m * pdf_c
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = np.where(mix > 0, value / mix, 0.0)
+        return dirs, np.where(sel & np.isfinite(out), out, 0.0)
 
 
 def _policy(ci, cj, phase, k, forward, at_sensor):
@@ -189,9 +263,11 @@ def _policy(ci, cj, phase, k, forward, at_sensor):
 
 
 def trace_class(ref: ReferenceScene, cls: PathClass | list[PathClass], o, d, w, rng: np.random.Generator,
-                max_events: int = 64, ray_class: NDArray[np.integer] | None = None):
+                max_events: int = 64, ray_class: NDArray[np.integer] | None = None, aim: float = 0.0):
     """Trace rays (origins o, directions d (n, 3) [mm], powers w (n, bands) [W]) for ``cls``
     (or, with ``ray_class``, ray r for ``cls[ray_class[r]]``: many classes in one wavefront).
+
+    ``aim``: the scatter class's direction sampling (:meth:`ReferenceScene.scatter_sample`).
 
     Returns (index of each recorded ray, x, y [mm] on the sensor plane, power (m, bands) [W])."""
     o, d, w = o.copy(), d.copy(), w.copy()
@@ -251,7 +327,7 @@ def trace_class(ref: ReferenceScene, cls: PathClass | list[PathClass], o, d, w, 
         if scatter_all.any():
             sc = (role == MECH) & (ph == 0) & scatter_all[idx]
             if sc.any():
-                dirs, bw = ref.scatter_sample(si, sc, rng)
+                dirs, bw = ref.scatter_sample(si, sc, rng, p, aim)
                 good = sc & (bw > 0)
                 new_d[good] = dirs[good]
                 ww[good] *= bw[good, None]
@@ -305,14 +381,22 @@ def _sun_rays(ref: ReferenceScene, sun_cam, count: int, rng: np.random.Generator
     return o, d, w, xy
 
 
-def render_class(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: int = 200_000, seed: int = 0) -> ReferenceImage:
-    """The converged image of one path class for the camera-frame sun vector ``sun_cam`` and a
-    1 W/m² beam (a pilot of ``rays``/4 rays finds the contributing part of the entry plane)."""
+def trace_class_rays(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: int = 200_000, seed: int = 0,
+                     aim: float = 0.0, skip_if_pilot_empty: bool = False):
+    """Sun rays of one path class traced to the sensor plane for the camera-frame sun vector
+    ``sun_cam`` and a 1 W/m² beam: a pilot of ``rays``/4 rays finds the contributing part of
+    the entry plane, then ``rays`` rays are traced (``aim``: the scatter class's direction
+    sampling, :meth:`ReferenceScene.scatter_sample`). Returns (index of each landing ray, x, y
+    [mm] in the lens frame's sensor plane, power (m, bands) [W], pilot landings); with
+    ``skip_if_pilot_empty`` no main rays are traced when the pilot found none (empty arrays)."""
     cls = PathClass.parse(cls) if isinstance(cls, str) else cls
     rng = component_rng(seed, f"mitsuba-reference {cls.name}")
     pilot = max(rays // 4, 1000)
     o, d, w, xy = _sun_rays(ref, sun_cam, pilot, rng, None)
-    i, *_ = trace_class(ref, cls, o, d, w, rng)
+    i, *_ = trace_class(ref, cls, o, d, w, rng, aim=aim)
+    if skip_if_pilot_empty and i.size == 0:
+        z = np.zeros(0)
+        return np.zeros(0, np.int64), z, z, np.zeros((0, len(ref.band_weights))), 0
     focus = None
     if i.size >= 20:
         c = xy[i].mean(axis=0)
@@ -320,7 +404,15 @@ def render_class(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: int =
         if rad < ref.entry_radius:
             focus = (float(c[0]), float(c[1]), rad)
     o, d, w, xy = _sun_rays(ref, sun_cam, rays, rng, focus)
-    i, x, y, pw = trace_class(ref, cls, o, d, w, rng)
+    return (*trace_class(ref, cls, o, d, w, rng, aim=aim), int(i.size))
+
+
+def render_class(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: int = 200_000, seed: int = 0,
+                 aim: float = 0.0) -> ReferenceImage:
+    """The converged image of one path class for the camera-frame sun vector ``sun_cam`` and a
+    1 W/m² beam (rays as :func:`trace_class_rays`)."""
+    cls = PathClass.parse(cls) if isinstance(cls, str) else cls
+    i, x, y, pw, _ = trace_class_rays(ref, sun_cam, cls, rays, seed, aim)
     g = ref.grid
     px, py = g.to_pixels(x, y)
     col, row = np.floor(px + 0.5).astype(np.int64), np.floor(py + 0.5).astype(np.int64)
@@ -328,12 +420,17 @@ def render_class(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: int =
     power = pw.sum(axis=1)
     img = np.bincount(row[on] * g.width + col[on], weights=power[on], minlength=g.width * g.height)
     img = img.reshape(g.height, g.width) / (g.pitch_mm * 1e-3) ** 2
-    per_ray = np.zeros(rays)
-    np.add.at(per_ray, i[on], power[on])
-    total = float(per_ray.sum())
-    se = float(np.std(per_ray) * math.sqrt(rays))
+    total, se = power_and_error(i[on], power[on], rays)
     return ReferenceImage(cls.name, img, total, se, rays, int(on.sum()),
-                          {"focus": focus, "mechanics": ref.mechanics})
+                          {"mechanics": ref.mechanics, "aim": aim})
+
+
+def power_and_error(index: NDArray[np.int64], power: NDArray[np.float64], rays: int) -> tuple[float, float]:
+    """Total power [W] of landings (ray ``index``, ``power`` [W]) of ``rays`` sun rays and its
+    Monte-Carlo standard error [W] (from the per-ray sums)."""
+    per_ray = np.zeros(rays)
+    np.add.at(per_ray, index, power)
+    return float(per_ray.sum()), float(np.std(per_ray) * math.sqrt(rays))
 
 
 def image_stats(img: NDArray[np.floating], pitch_mm: float) -> dict[str, float]:

@@ -138,6 +138,11 @@ class RenderOptions:
     """Scale the direct image and each ghost by its clipping by the lens mechanics at the sun's
     field angle (a Mitsuba-traced table, cached on disk: :mod:`~sunsim.optics.trace.clipping`).
     Off by default: the fast tracer's clear apertures and barrel only."""
+    mechanics_scatter: bool = False
+    """Draw the flare from the lens mechanics' Mitsuba-traced scatter table (rings, seats,
+    spacers, iris, package and barrel in their finish: :mod:`~sunsim.optics.trace.mechanics_scatter`,
+    cached on disk) instead of the barrel-scatter model, scaled by ``scatter_scale``; needs
+    ``scatter``. Off by default."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "band_edges_nm", tuple(float(e) for e in self.band_edges_nm))
@@ -189,10 +194,19 @@ class Renderer:
         self.path_set: PathSet = build_path_set(self.lens, self.grid, self.alpha_rad, opts.quality or Quality(),
                                                 edge_sigma_rad=self.edge_sigma_rad)
         self.scatter_setup: ScatterSetup | None = None
-        if opts.scatter:
+        self.scatter_table = None
+        self.scatter_level = max(1, round(16 * s))
+        """Binning level of the flare image."""
+        if opts.scatter and opts.mechanics_scatter:
+            from sunsim.optics.trace.mechanics_scatter import scatter_table
+
+            if not opts.scatter_scale >= 0:
+                raise ValueError(f"scatter scale must be >= 0, got {opts.scatter_scale}")
+            self.scatter_table = scatter_table(self, progress=True)
+        elif opts.scatter:
             self.scatter_setup = build_scatter(self.lens, self.path_set.packed, self.grid,
                                                ScatterModel.from_spec(scene.lens.barrel.scatter).scaled(opts.scatter_scale),
-                                               level=max(1, round(16 * s)))
+                                               level=self.scatter_level)
         self.clipping = None
         if opts.mechanics_clipping:
             from sunsim.optics.trace.clipping import clipping_table
@@ -234,10 +248,13 @@ class Renderer:
             from sunsim.optics.trace.clipping import apply_clipping
 
             out = apply_clipping(out, self.clipping, sun)
+        flare = None
         if self.scatter_setup is not None:
             flare = render_scatter(self.scatter_setup, sun, unit)
-            if flare is not None:
-                out.append(flare)
+        elif self.scatter_table is not None:
+            flare = self.scatter_table.image(self.grid, self.scatter_level, sun, self.options.scatter_scale)
+        if flare is not None:
+            out.append(flare)
         return out
 
     def render(self, sun_vector_camera_frame: NDArray[np.float64], irradiance_w_m2: float) -> RenderResult:

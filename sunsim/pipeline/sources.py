@@ -13,6 +13,12 @@ Shipped sources:
 ``full``
     The whole optics: direct image, every two-reflection ghost, barrel-scatter flare
     (parameter ``scatter_scale``, the factor on the barrel's BSDF, default 1).
+``mechanics``
+    The whole optics with the lens mechanics from the Mitsuba scene: the direct image and each
+    ghost scaled by their clipping by the mechanics (:mod:`sunsim.optics.trace.clipping`), and
+    the flare from the mechanics' scatter table (:mod:`sunsim.optics.trace.mechanics_scatter`)
+    instead of the barrel model (parameter ``scatter_scale``). The tables are traced on first
+    use (minutes) and cached.
 ``no-scatter``
     Direct image and ghosts, no flare.
 ``direct-only``
@@ -112,13 +118,26 @@ def build_source(name: str, ctx: SourceContext, params: Mapping[str, Any] | None
     return builder(ctx, **params)
 
 
+def _scatter_scale(value: float) -> tuple[float, dict[str, float]]:
+    """The checked flare factor and its metadata entry (none at the default 1)."""
+    v = float(value)
+    if not v >= 0:
+        raise SunsimError(f"scatter_scale must be >= 0, got {value}")
+    return v, ({"scatter_scale": v} if v != 1.0 else {})
+
+
 @register_source("full")
 def _full(ctx: SourceContext, scatter_scale: float = 1.0) -> Source:
-    if not float(scatter_scale) >= 0:
-        raise SunsimError(f"scatter_scale must be >= 0, got {scatter_scale}")
-    r = ctx.renderer(scatter=True, scatter_scale=float(scatter_scale))
-    meta = {"scatter_scale": float(scatter_scale)} if float(scatter_scale) != 1.0 else {}
+    scale, meta = _scatter_scale(scatter_scale)
+    r = ctx.renderer(scatter=True, scatter_scale=scale)
     return Source("full", r.total_at, r, metadata=meta)
+
+
+@register_source("mechanics")
+def _mechanics(ctx: SourceContext, scatter_scale: float = 1.0) -> Source:
+    scale, meta = _scatter_scale(scatter_scale)
+    r = ctx.renderer(scatter=True, scatter_scale=scale, mechanics_clipping=True, mechanics_scatter=True)
+    return Source("mechanics", r.total_at, r, metadata={"source": "mechanics", **meta})
 
 
 @register_source("no-scatter")

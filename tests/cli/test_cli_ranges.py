@@ -66,3 +66,12 @@ def test_events_output_guarded(tmp_path):
     existing.write_bytes(b"precious")
     res = runner.invoke(app, ["events", str(frames), "-o", str(existing), "--fps", "100"])
     assert res.exit_code == 2 and "--force" in res.output and existing.read_bytes() == b"precious"
+
+
+@pytest.mark.parametrize("command", ["simulate", "dataset"])
+def test_unknown_source_refused_before_any_work(tmp_path, command):
+    out = tmp_path / ("a.h5" if command == "simulate" else "ds")
+    res = runner.invoke(app, [command, "sun-e-01", "-o", str(out), "--source", "barrel", "--scale", "0.0625"])
+    assert res.exit_code == 2, res.output
+    assert "--source 'barrel'" in res.output and "mechanics" in res.output
+    assert not out.exists()

@@ -93,28 +93,36 @@ def field_angle_deg(sun_camera: NDArray[np.float64]) -> float:
     return math.degrees(math.atan2(math.hypot(s[0], s[1]), s[2]))
 
 
-def cache_dir() -> Path:
-    """Folder of the cached tables (``$SUNSIM_CACHE_DIR/clipping``, default ``~/.cache/sunsim/clipping``)."""
+def cache_dir(kind: str = "clipping") -> Path:
+    """Folder of the cached tables of ``kind`` (``$SUNSIM_CACHE_DIR/<kind>``, default
+    ``~/.cache/sunsim/<kind>``)."""
     root = os.environ.get("SUNSIM_CACHE_DIR") or os.path.join(os.path.expanduser("~"), ".cache", "sunsim")
-    return Path(root) / "clipping"
+    return Path(root) / kind
 
 
-def table_key(renderer, angles_deg, rays: int, seed: int, paths: tuple[str, ...] | None = None) -> str:
-    """Hash of everything a table depends on (see the module docstring)."""
+def lens_inputs(renderer) -> dict:
+    """What a Mitsuba-traced table of ``renderer`` depends on besides its own settings: the lens
+    file's prescription, coatings, barrel and mechanics, the stop radius, band weights and edges,
+    the sensor's active area and the solar radius (JSON-ready)."""
     from sunsim.optics.mechanics import mechanics_of
 
     model = renderer.scene.lens
     g = renderer.grid
-    data = {
-        "version": VERSION, "surfaces": [s.model_dump(mode="json") for s in model.spec.surfaces],
+    return {
+        "surfaces": [s.model_dump(mode="json") for s in model.spec.surfaces],
         "coatings": {k: v.model_dump(mode="json") for k, v in model.spec.coatings.items()},
         "barrel": model.spec.barrel.model_dump(mode="json"), "mechanics": mechanics_of(model).model_dump(mode="json"),
         "stop": round(float(renderer.lens.semi_aperture[renderer.lens.stop_index]), 9),
         "bands": [round(float(b), 9) for b in renderer.band_weights], "edges": list(renderer.bands.edges_nm),
         "area": [round(g.width * g.pitch_mm, 6), round(g.height * g.pitch_mm, 6)],
-        "alpha": round(float(renderer.alpha_rad), 12), "angles": [float(a) for a in angles_deg], "rays": rays, "seed": seed,
-        "paths": None if paths is None else list(paths),
+        "alpha": round(float(renderer.alpha_rad), 12),
     }
+
+
+def table_key(renderer, angles_deg, rays: int, seed: int, paths: tuple[str, ...] | None = None) -> str:
+    """Hash of everything a table depends on (see the module docstring)."""
+    data = {**lens_inputs(renderer), "version": VERSION, "angles": [float(a) for a in angles_deg], "rays": rays,
+            "seed": seed, "paths": None if paths is None else list(paths)}
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:24]
 
 
