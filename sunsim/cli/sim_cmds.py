@@ -36,6 +36,7 @@ def render(
     force: Annotated[bool, typer.Option(help=FORCE_HELP)] = False,
     reference: Annotated[bool, typer.Option("--reference", help="also write the converged Mitsuba reference (lens mechanics included) as OUTPUT.reference.npz; with --png a comparison figure OUTPUT.reference.png")] = False,
     rays: Annotated[int, typer.Option("--rays", help="--reference: rays per path class")] = 40_000,
+    mechanics: Annotated[bool, typer.Option("--mechanics", help="render with the lens mechanics: each path's clipping and the flare from the Mitsuba-traced tables (the 'mechanics' source; minutes on first use, cached)")] = False,
 ) -> None:
     """Render the sensor irradiance [W/m²] of a scene at one time: direct image, every ghost, flare."""
     from sunsim.core.errors import SunsimError
@@ -57,7 +58,8 @@ def render(
     if f_number is not None:
         number_option(f_number, "--f-number", gt=0)
         sc.lens.stop_radius_for(f_number, file=scene, key="--f-number")
-    renderer = Renderer(sc, scale, f_number=f_number)
+    extra = {"mechanics_clipping": True, "mechanics_scatter": True} if mechanics else {}
+    renderer = Renderer(sc, scale, f_number=f_number, **extra)
     result = renderer.irradiance_at(t)
     save_npz(result, output)
     console.print(f"wrote {output}")

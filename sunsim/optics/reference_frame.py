@@ -17,6 +17,10 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+SCATTER_AIM = 0.9
+"""Share of the scatter class's directions aimed at the next refracting surface
+(:meth:`~sunsim.optics.mitsuba_render.ReferenceScene.scatter_sample`; unbiased, less noise)."""
+
 
 @dataclass(frozen=True, eq=False)
 class ReferenceFrame:
@@ -59,7 +63,7 @@ def reference_frame(renderer, result, *, rays: int = 40_000, seed: int = 0, mech
     images, powers = {}, {}
     for name in todo:
         n = (scatter_rays or 4 * rays) if name == "scatter" else rays
-        im = render_class(ref, sun, name, rays=n, seed=seed)
+        im = render_class(ref, sun, name, rays=n, seed=seed, aim=SCATTER_AIM if name == "scatter" else 0.0)
         images[name] = im.image * beam
         powers[name] = (im.power_w * beam, im.power_se_w * beam)
     zero = np.zeros((renderer.grid.height, renderer.grid.width))

@@ -23,6 +23,11 @@ than one azimuth: the flare's footprint is set partly by the sun's direction (it
 it) and partly by the rectangular window (it does not): one map turned from 0° to 90°
 under-reads the reference's power on the sensor by 28 % (scene 4, f/8, 25°; 3 % at 0° and 180°).
 
+Measured against the reference (scene 1, f/5, 100 000 rays; power on the sensor): 0.98–1.02
+at 17–20° and azimuths between the tabulated ones; 0.95–1.7 where the sun image straddles the
+window's edge (a sharp band: there the maps of the nodes are read at the field angle that puts
+their sun image as far from the window's edge, :meth:`ScatterTable.node_angle`).
+
 Shortcuts (README "Model limits"): mirror symmetry in x and y is assumed (the iris's seven
 blades break it; they are seen at the tabulated azimuths only); single scatter, once, on the
 first part met (light the glass reflects onto the mechanics, and light scattered twice, is not
@@ -53,16 +58,17 @@ from scipy.ndimage import gaussian_filter, map_coordinates
 from sunsim.optics.trace.clipping import cache_dir, field_angle_deg, lens_inputs
 from sunsim.optics.trace.images import PathImage, SensorGrid
 
-VERSION = 1
+VERSION = 2
 """Version of the table's definition (bump when the reference, the sampling or the binning change)."""
 
-DEFAULT_ANGLES_DEG = (0.0, 5.0, 8.0, 10.0, 12.0, 13.0, 14.0, 15.0, 16.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0, 30.0,
-                      32.0, 35.0)
-"""Field angles [deg] of the default table: fine where the Sun-E lens's mechanics flare lives (it
-sets in between 13° and 16° and is gone by ~30° at f/5: the beam reaches the parts behind the
-stop only there), coarse elsewhere."""
+DEFAULT_ANGLES_DEG = (0.0, 2.5, *(2.75 + 0.25 * k for k in range(18)), 7.5, 8.0, 9.0, 10.0, 12.0, 13.0, 14.0, 15.0,
+                      16.0, 17.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0, 29.0, 30.0, 32.0, 35.0)
+"""Field angles [deg] of the default table. For the Sun-E lens two bands carry light: 2.9–6.5°,
+where the sun image straddles the edge of the sensor package's window (its walls scatter onto
+the die: up to ~2 % of the direct image's power, over a fraction of a degree, so in 0.25°
+steps), and 16–29° at f/5, where the beam reaches the parts behind the stop."""
 
-DEFAULT_AZIMUTHS_DEG = (0.0, 45.0, 90.0)
+DEFAULT_AZIMUTHS_DEG = (0.0, 22.5, 45.0, 67.5, 90.0)
 """Sun azimuths [deg] of the default table (the others follow by the mechanics' mirror symmetry
 in x and y and by turning the nearest two maps)."""
 
@@ -71,6 +77,10 @@ MAP_BINS = 64
 
 MARGIN_MM = 0.25
 """Map half-width beyond the sensor's half-diagonal [mm]."""
+
+WINDOW_BAND_MM = 1.0
+"""How far [mm] outside the package window's edge a sun image is matched by its distance from
+the edge when azimuths are blended (beyond, by field angle)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,6 +100,10 @@ class ScatterTable:
     seed: int
     aim: float
     smooth_bins: float
+    window_mm: tuple[float, float] = (0.0, 0.0)
+    """Half width and half height [mm] of the sensor package's window (0: none)."""
+    efl_mm: float = 0.0
+    """Focal length [mm] that places the sun image at efl·tan θ (0: no window matching)."""
     version: int = VERSION
 
     @property
@@ -116,11 +130,40 @@ class ScatterTable:
         row = (yr + self.half_mm) / self.bin_mm - 0.5
         return map_coordinates(m, [row, col], order=1, mode="constant", cval=0.0)
 
+    def _window_sdf(self, x: float, y: float) -> float:
+        """Signed distance [mm] of a first-quadrant sun-image position from the window's edge."""
+        qx, qy = x - self.window_mm[0], y - self.window_mm[1]
+        return math.hypot(max(qx, 0.0), max(qy, 0.0)) + min(max(qx, qy), 0.0)
+
+    def node_angle(self, theta_deg: float, phi_deg: float, node_deg: float) -> float:
+        """The field angle [deg] at which a tabulated azimuth ``node_deg`` sees what the sun at
+        (``theta_deg``, ``phi_deg``) sees near the package window: the same signed distance of
+        the sun image (at efl·tan θ) from the window's edge. Away from the window (more than
+        :data:`WINDOW_BAND_MM` outside it) and without a window, θ itself."""
+        if self.efl_mm <= 0 or min(self.window_mm) <= 0:
+            return theta_deg
+        rho = self.efl_mm * math.tan(math.radians(theta_deg))
+        p = math.radians(phi_deg)
+        d = self._window_sdf(rho * math.cos(p), rho * math.sin(p))
+        if d > WINDOW_BAND_MM:
+            return theta_deg
+        u = (math.cos(math.radians(node_deg)), math.sin(math.radians(node_deg)))
+        lo, hi = 0.0, 4.0 * (max(self.window_mm) + WINDOW_BAND_MM)
+        for _ in range(48):  # the distance grows along the ray: bisection
+            mid = 0.5 * (lo + hi)
+            if self._window_sdf(mid * u[0], mid * u[1]) < d:
+                lo = mid
+            else:
+                hi = mid
+        return math.degrees(math.atan2(0.5 * (lo + hi), self.efl_mm))
+
     def irradiance(self, x_mm: NDArray[np.float64], y_mm: NDArray[np.float64], sun_camera: NDArray[np.float64]) -> NDArray[np.float64]:
         """Irradiance [W/m² per W/m² of beam] at lens-frame sensor-plane points (x, y) [mm] for a
         camera-frame sun vector: its azimuth φ is folded into [0°, 90°] by the mirror symmetry
         of the mechanics in x and y (the point mirrored with it), and the maps of the two
-        tabulated azimuths around it, each turned by the rest, are blended linearly."""
+        tabulated azimuths around it, each turned by the rest and read at the field angle that
+        puts the sun image as far from the package window's edge (:meth:`node_angle`), are
+        blended linearly."""
         s = np.asarray(sun_camera, np.float64)
         theta = field_angle_deg(s)
         x = np.asarray(x_mm, np.float64) * (1.0 if s[0] >= 0 else -1.0)
@@ -137,7 +180,7 @@ class ScatterTable:
             pairs = [(k, 1.0 - f), (k + 1, f)]
         out = np.zeros(np.shape(x))
         for k, w in pairs:
-            m = self.map_at(theta, k)
+            m = self.map_at(self.node_angle(theta, phi, float(az[k])), k)
             if w > 0 and m.any():
                 out += w * self._sample(m, x, y, math.radians(phi - az[k]))
         return np.maximum(out, 0.0)
@@ -162,7 +205,7 @@ class ScatterTable:
         tmp = path.with_suffix(".tmp.npz")
         np.savez(tmp, angles_deg=self.angles_deg, azimuths_deg=self.azimuths_deg, maps=self.maps, half_mm=self.half_mm, power_w=self.power_w,
                  stderr_w=self.stderr_w, rays=self.rays, seed=self.seed, aim=self.aim, smooth_bins=self.smooth_bins,
-                 version=self.version)
+                 window_mm=np.asarray(self.window_mm), efl_mm=self.efl_mm, version=self.version)
         os.replace(tmp, path)
 
     @classmethod
@@ -170,7 +213,8 @@ class ScatterTable:
         """Read a table written by :meth:`save`."""
         with np.load(path) as z:
             return cls(z["angles_deg"], z["azimuths_deg"], z["maps"], float(z["half_mm"]), z["power_w"], z["stderr_w"], int(z["rays"]),
-                       int(z["seed"]), float(z["aim"]), float(z["smooth_bins"]), int(z["version"]))
+                       int(z["seed"]), float(z["aim"]), float(z["smooth_bins"]),
+                       (float(z["window_mm"][0]), float(z["window_mm"][1])), float(z["efl_mm"]), int(z["version"]))
 
 
 def map_half_mm(grid: SensorGrid) -> float:
@@ -193,12 +237,12 @@ def _increasing(values, name: str, hi: float) -> NDArray[np.float64]:
     return v
 
 
-def build_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 200_000, seed: int = 0, *,
+def build_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 150_000, seed: int = 0, *,
                 azimuths_deg=DEFAULT_AZIMUTHS_DEG, aim: float = 0.9, bins: int = MAP_BINS, smooth_bins: float = 1.0,
                 rings: int = 32, sectors: int = 128, progress: bool = False) -> ScatterTable:
     """Trace the table for a fast :class:`~sunsim.optics.render.Renderer` (its lens, f-number,
-    bands and sensor area): ``rays`` sun rays per angle and azimuth (~10 s each with light at
-    200 000 rays on 2 cores; one whose pilot finds none costs the pilot: ~4 min for the
+    bands and sensor area): ``rays`` sun rays per angle and azimuth (~8 s each with light at
+    150 000 rays on 2 cores; one whose pilot finds none costs the pilot: 4–5 min for the
     default table of the Sun-E lens)."""
     from sunsim.optics.mitsuba_render import ReferenceScene, power_and_error, trace_class_rays
 
@@ -232,10 +276,14 @@ def build_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 200_000, se
             img = gaussian_filter(img, smooth_bins, mode="constant")
         maps[a, k] = img
         power[a, k], se[a, k] = power_and_error(i[on], q[on], rays)
-    return ScatterTable(angles, azimuths, maps, half, power, se, rays, seed, aim, smooth_bins)
+    from sunsim.optics.mechanics import mechanics_of
+
+    w, h = mechanics_of(renderer.scene.lens).sensor_package.window
+    return ScatterTable(angles, azimuths, maps, half, power, se, rays, seed, aim, smooth_bins,
+                        (0.5 * float(w), 0.5 * float(h)), float(renderer.scene.lens.efl_mm))
 
 
-def scatter_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 200_000, seed: int = 0, *,
+def scatter_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 150_000, seed: int = 0, *,
                   azimuths_deg=DEFAULT_AZIMUTHS_DEG, aim: float = 0.9, bins: int = MAP_BINS, smooth_bins: float = 1.0,
                   cache: bool = True, progress: bool = False) -> ScatterTable:
     """The cached table for ``renderer`` (built with :func:`build_table` on first use)."""

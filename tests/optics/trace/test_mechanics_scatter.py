@@ -39,7 +39,7 @@ def mech(fast):
 def table(fast):
     from sunsim.optics.trace.mechanics_scatter import build_table
 
-    return build_table(fast, angles_deg=(0.0, 15.0, THETA), rays=40_000, seed=3)  # azimuths 0, 45, 90
+    return build_table(fast, angles_deg=(0.0, 15.0, THETA), rays=40_000, seed=3, azimuths_deg=(0.0, 45.0, 90.0))
 
 
 def test_aimed_sampling_is_unbiased_and_finds_more_light(mech):
@@ -138,3 +138,17 @@ def test_renderer_draws_the_table_instead_of_the_barrel(scene4, table, monkeypat
     assert len(flare) == 1
     want = table.image(r.grid, r.scatter_level, _sun(THETA), 2.0)
     np.testing.assert_allclose(flare[0].data, want.data)
+
+
+def test_node_angle_matches_the_distance_from_the_package_window(table):
+    """Near the package window a tabulated azimuth is read where its sun image lies as far from
+    the window's edge as the sun's own image; far from it at the sun's field angle."""
+    efl = table.efl_mm
+    a, b = table.window_mm
+    assert efl == pytest.approx(40.0, abs=0.05) and (2 * a, 2 * b) == (7.0, 4.4)
+    # the image 0.1 mm outside the right edge (azimuth 0) is 0.1 mm outside the top edge at 90°
+    theta = math.degrees(math.atan((a + 0.1) / efl))
+    t90 = table.node_angle(theta, 0.0, 90.0)
+    assert efl * math.tan(math.radians(t90)) == pytest.approx(b + 0.1, abs=1e-6)
+    assert table.node_angle(theta, 0.0, 0.0) == pytest.approx(theta, abs=1e-9)
+    assert table.node_angle(20.0, 10.0, 90.0) == 20.0  # far outside the window: the field angle
