@@ -19,13 +19,17 @@ Path classes are estimated separately by *forced decisions*: a ray traced for cl
 
 and is recorded where it lands on the sensor plane; anything else it meets absorbs it. R is the
 same coating/Fresnel table as the fast tracer's (:class:`~sunsim.optics.trace.lens_data.TraceLens`,
-unpolarised, per band, geometry at the geometry wavelength: the same physics shortcuts), so a
-difference between the two renderers is a difference of geometry and image formation.
+unpolarised, per band: the same physics shortcuts), so a difference between the two renderers
+is a difference of geometry, colour and image formation. With ``dispersion`` (the default) each
+ray carries one wavelength band and refracts with that band's indices (lateral and axial
+colour, which the fast tracer leaves out); without, every ray refracts at the geometry band and
+carries all bands, as in the fast tracer.
 
 Sampling (seeded, :func:`sunsim.core.rng.component_rng`): ray directions uniform over the solar
 disk; crossing points uniform over the plane z = 0 within the front face, mixed with a disk
 around where a pilot batch found the class's contributing rays (defensive mixture: unbiased).
-Each ray carries E·cos θ·A/(N·p) per band [W] for a 1 W/m² beam (E split by the band weights).
+Each ray carries E·cos θ·A/(N·p) [W] for a 1 W/m² beam, split by the band weights (without
+dispersion) or in one band drawn with probability ∝ its weight (with it).
 """
 
 from __future__ import annotations
@@ -90,9 +94,13 @@ class ReferenceScene:
 
     ``mechanics``: None / False = the fast tracer's mount (rims, annular stop, barrel); True or a
     :class:`~sunsim.optics.mechanics.MechanicsSpec` = the lens mechanics.
+
+    ``dispersion``: each sun ray carries one wavelength band, drawn with the band weights, and
+    refracts with that band's indices (the glass dispersion: lateral and axial colour); False =
+    every ray refracts at the geometry band and carries all bands, as the fast tracer does.
     """
 
-    def __init__(self, renderer, mechanics=None, *, rings: int = 48, sectors: int = 192):
+    def __init__(self, renderer, mechanics=None, *, rings: int = 48, sectors: int = 192, dispersion: bool = True):
         from sunsim.optics.mitsuba_scene import scene_dict
 
         mi = mitsuba()
@@ -128,6 +136,10 @@ class ReferenceScene:
         g = self.lens.geometry_band
         self.n_before = self.lens.n_before[:, g].astype(np.float64)
         self.n_after = self.lens.n_after[:, g].astype(np.float64)
+        self.dispersion = bool(dispersion)
+        self.n_before_bands = self.lens.n_before.astype(np.float64)
+        """Refractive index before each surface per band (S, bands)."""
+        self.n_after_bands = self.lens.n_after.astype(np.float64)
         self.table = np.stack([self.lens.r_forward, self.lens.r_backward]).astype(np.float64)  # (2, S, B, T)
         zmin = [float(v.bbox().min.z) for v in d.values() if isinstance(v, mi.Mesh)]
         self.start_z = min([0.0, *zmin]) - 0.5
@@ -272,6 +284,7 @@ def trace_class(ref: ReferenceScene, cls: PathClass | list[PathClass], o, d, w, 
     Returns (index of each recorded ray, x, y [mm] on the sensor plane, power (m, bands) [W])."""
     o, d, w = o.copy(), d.copy(), w.copy()
     n = len(o)
+    band = np.argmax(w, axis=1) if ref.dispersion else None  # a dispersive ray carries one band
     classes = cls if isinstance(cls, list) else [cls]
     rc = np.zeros(n, np.int64) if ray_class is None else np.asarray(ray_class, np.int64)
     ci_all = np.array([c.i for c in classes])[rc]
@@ -314,8 +327,13 @@ def trace_class(ref: ReferenceScene, cls: PathClass | list[PathClass], o, d, w, 
         # transmissions through glass
         glass_t = (role == GLASS) & ~refl
         if glass_t.any():
-            n_from = np.where(forward, ref.n_before[kk], ref.n_after[kk])
-            n_to = np.where(forward, ref.n_after[kk], ref.n_before[kk])
+            if band is None:
+                nb, na = ref.n_before[kk], ref.n_after[kk]
+            else:
+                bb = band[idx]
+                nb, na = ref.n_before_bands[kk, bb], ref.n_after_bands[kk, bb]
+            n_from = np.where(forward, nb, na)
+            n_to = np.where(forward, na, nb)
             eta = n_from / n_to
             k2 = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
             ok = glass_t & (k2 >= 0)
@@ -377,7 +395,13 @@ def _sun_rays(ref: ReferenceScene, sun_cam, count: int, rng: np.random.Generator
     z0 = ref.start_z
     o = np.c_[xy, np.zeros(count)] + d * (z0 / d[:, 2])[:, None]  # back along d to z = z0
     cell_m2 = 1e-6 / (count * dens)
-    w = (np.abs(d[:, 2]) * cell_m2)[:, None] * ref.band_weights[None, :]
+    bw = ref.band_weights
+    if ref.dispersion:  # one band per ray, drawn with the band weights (unbiased for every band)
+        band = rng.choice(len(bw), size=count, p=bw / bw.sum())
+        w = np.zeros((count, len(bw)))
+        w[np.arange(count), band] = np.abs(d[:, 2]) * cell_m2 * bw.sum()
+    else:
+        w = (np.abs(d[:, 2]) * cell_m2)[:, None] * bw[None, :]
     return o, d, w, xy
 
 

@@ -133,8 +133,8 @@ def build_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 5000, seed:
     ``rays`` rays per path and angle (~3–5 min for all 79 paths, 5000 rays, 12 angles on 2 cores)."""
     from sunsim.optics.mitsuba_render import ReferenceScene, transmission_factors
 
-    plain = ReferenceScene(renderer, None, rings=rings, sectors=sectors)
-    mech = ReferenceScene(renderer, True, rings=rings, sectors=sectors)
+    plain = ReferenceScene(renderer, None, rings=rings, sectors=sectors, dispersion=False)
+    mech = ReferenceScene(renderer, True, rings=rings, sectors=sectors, dispersion=False)
     names = tuple(p.name for p in renderer.path_set.paths) if paths is None else tuple(paths)
     angles = np.asarray(angles_deg, np.float64)
     f = np.full((len(names), len(angles)), np.nan)

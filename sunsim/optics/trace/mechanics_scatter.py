@@ -248,7 +248,7 @@ def build_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 150_000, se
 
     angles = _increasing(angles_deg, "angles", 90.0)
     azimuths = _increasing(azimuths_deg, "azimuths", 90.0)
-    mech = ReferenceScene(renderer, True, rings=rings, sectors=sectors)
+    mech = ReferenceScene(renderer, True, rings=rings, sectors=sectors, dispersion=False)
     half = map_half_mm(renderer.grid)
     bin_mm = 2.0 * half / bins
     maps = np.zeros((len(angles), len(azimuths), bins, bins))

@@ -25,16 +25,18 @@ def fast(scene4):
 
 @pytest.fixture(scope="module")
 def plain(fast):
+    """The fast tracer's mount, one ray geometry (the fast tracer's colour shortcut: what is
+    compared here is geometry and image formation; the glass dispersion has its own test)."""
     from sunsim.optics.mitsuba_render import ReferenceScene
 
-    return ReferenceScene(fast, None, rings=32, sectors=128)
+    return ReferenceScene(fast, None, rings=32, sectors=128, dispersion=False)
 
 
 @pytest.fixture(scope="module")
 def mech(fast):
     from sunsim.optics.mitsuba_render import ReferenceScene
 
-    return ReferenceScene(fast, True, rings=32, sectors=128)
+    return ReferenceScene(fast, True, rings=32, sectors=128, dispersion=False)
 
 
 def _sun(angle):
@@ -144,3 +146,27 @@ def test_render_reference_option_checks_rays_before_work(tmp_path):
     r = CliRunner().invoke(app, ["render", "sun-e-04", "-o", str(out), "--reference", "--rays", "0", "--scale", "0.0625"])
     assert r.exit_code == 2 and "--rays" in r.output
     assert not out.exists() and not (tmp_path / "f.reference.npz").exists()
+
+
+@pytest.mark.parametrize("name", ["direct", "ghost 11-9", "ghost 8-4"])
+def test_glass_dispersion_changes_the_images_little(scene1, name):
+    """The reference with the glass dispersion (one band per ray, each band's indices: lateral
+    and axial colour) against the fast renderer's one-geometry images, scene 1 at f/5, sun 3°
+    off axis: power within 2 % + 3 standard errors, centroid within 0.3 px + 2 % of the RMS
+    radius, RMS radius within 3 % (measured: ≤ 1.8 %, ≤ 0.2 px, ≤ 1.5 % for the direct image
+    and the firing ghosts within 3°; README "Model limits")."""
+    from sunsim.optics.mitsuba_render import ReferenceScene, image_stats, render_class
+    from sunsim.optics.render import Renderer
+
+    r = Renderer(scene1, 0.25, scatter=False)
+    ref = ReferenceScene(r, None, rings=32, sectors=128, dispersion=True)
+    sun = _sun(3.0)
+    res = r.render(sun, 1.0)
+    fast = res.direct if name == "direct" else next(p.image for p in res.placed if p.image.name == name).full(r.grid)
+    a = image_stats(fast, r.grid.pitch_mm)
+    out = render_class(ref, sun, name, rays=30_000, seed=3)
+    b = image_stats(out.image, r.grid.pitch_mm)
+    assert abs(a["power_w"] - b["power_w"]) <= 0.02 * b["power_w"] + 3 * out.power_se_w
+    tol = 0.3 + 0.02 * b["rms_px"]
+    assert abs(a["cx"] - b["cx"]) <= tol and abs(a["cy"] - b["cy"]) <= tol
+    assert abs(a["rms_px"] - b["rms_px"]) <= 0.03 * b["rms_px"]
