@@ -155,14 +155,21 @@ def clipping_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 5000, se
                    progress: bool = False, paths: tuple[str, ...] | None = None) -> ClippingTable:
     """The cached table for ``renderer`` (built with :func:`build_table` on first use)."""
     path = cache_dir() / f"{table_key(renderer, angles_deg, rays, seed, paths)}.npz"
+    return cached_table(path, ClippingTable.load, VERSION,
+                        lambda: build_table(renderer, angles_deg, rays, seed, progress=progress, paths=paths), cache)
+
+
+def cached_table(path: Path, load, version: int, build, cache: bool = True):
+    """The table cached at ``path`` (read with ``load``) when it is of ``version``; else (or
+    when damaged, or with ``cache`` False) ``build()``, saved there when ``cache``."""
     if cache and path.exists():
         try:
-            table = ClippingTable.load(path)
-            if table.version == VERSION:
+            table = load(path)
+            if table.version == version:
                 return table
         except (OSError, KeyError, ValueError):
             pass  # a damaged cache file is rebuilt
-    table = build_table(renderer, angles_deg, rays, seed, progress=progress, paths=paths)
+    table = build()
     if cache:
         table.save(path)
     return table

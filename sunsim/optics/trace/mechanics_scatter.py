@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import gaussian_filter, map_coordinates
 
-from sunsim.optics.trace.clipping import cache_dir, field_angle_deg, lens_inputs
+from sunsim.optics.trace.clipping import cache_dir, cached_table, field_angle_deg, lens_inputs
 from sunsim.optics.trace.images import PathImage, SensorGrid
 
 VERSION = 2
@@ -289,15 +289,6 @@ def scatter_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 150_000, 
     """The cached table for ``renderer`` (built with :func:`build_table` on first use)."""
     key = table_key(renderer, angles_deg, azimuths_deg, rays, seed, aim, bins, smooth_bins)
     path = cache_dir("mechanics-scatter") / f"{key}.npz"
-    if cache and path.exists():
-        try:
-            table = ScatterTable.load(path)
-            if table.version == VERSION:
-                return table
-        except (OSError, KeyError, ValueError):
-            pass  # a damaged cache file is rebuilt
-    table = build_table(renderer, angles_deg, rays, seed, azimuths_deg=azimuths_deg, aim=aim, bins=bins,
-                        smooth_bins=smooth_bins, progress=progress)
-    if cache:
-        table.save(path)
-    return table
+    return cached_table(path, ScatterTable.load, VERSION,
+                        lambda: build_table(renderer, angles_deg, rays, seed, azimuths_deg=azimuths_deg, aim=aim,
+                                            bins=bins, smooth_bins=smooth_bins, progress=progress), cache)
