@@ -78,25 +78,63 @@ class Gimbal:
         t = np.asarray(t, dtype=np.float64)
         return np.interp(t, self.plan.t, self.plan.azimuth), np.interp(t, self.plan.t, self.plan.elevation)
 
+    def _backlash_plan(self, axis: str):
+        """Knot data of one axis's gearbox, computed once: (knot angles, half play, direction of
+        the current or most recent motion per knot interval, the played output at each knot, the
+        sign of the first motion) — None when there is no play to take up."""
+        cache = self.__dict__.setdefault("_backlash_cache", {})
+        if axis in cache:
+            return cache[axis]
+        b = self.cfg.backlash
+        knots_a = self.plan.angle(axis) * self.cfg.actual_per_commanded
+        out = None
+        steps = np.diff(knots_a)
+        moving = np.sign(steps[steps != 0])
+        if b.amount != 0 and moving.size:
+            half = b.amount / 2
+            direction = np.sign(steps)
+            last = moving[0]
+            for i, d in enumerate(direction):
+                last = d if d != 0 else last
+                direction[i] = last
+            # A knot is sampled at the end of the piece arriving there (so the output completes
+            # that piece before a reversal flips the compensation).
+            knot_piece = np.maximum(np.arange(knots_a.size) - 1, 0)
+            motor = np.interp(self.plan.t, self.plan.t, knots_a)  # as the general case samples them
+            if b.compensation:
+                motor = motor + half * direction[knot_piece]
+            played = _play(motor, motor[0] - half * moving[0], half)
+            out = (knots_a, half, direction, played, float(moving[0]))
+        cache[axis] = out
+        return out
+
     def geared(self, t: np.ndarray | float, axis: str) -> np.ndarray:
         """Angle of one axis after the gearbox (backlash, compensation) [deg] at times [s]."""
         t = np.asarray(t, dtype=np.float64)
         b = self.cfg.backlash
-        knots_a = self.plan.angle(axis) * self.cfg.actual_per_commanded
+        plan = self._backlash_plan(axis)
+        knots_a = self.plan.angle(axis) * self.cfg.actual_per_commanded if plan is None else plan[0]
         cmd = np.interp(t, self.plan.t, knots_a)
-        if b.amount == 0:
+        if plan is None:
             return cmd
-        half = b.amount / 2
-        steps = np.diff(knots_a)
-        moving = np.sign(steps[steps != 0])
-        if moving.size == 0:
-            return cmd  # never moves: the play is never taken up
-        # Direction of the current or most recent motion at each knot interval.
-        direction = np.sign(steps)
-        last = moving[0]
-        for i, d in enumerate(direction):
-            last = d if d != 0 else last
-            direction[i] = last
+        _, half, direction, played, first_move = plan
+        if t.ndim == 0:
+            # One time: the play operator after the knots up to t (knots first at equal times),
+            # then this sample on the piece it starts — the same arithmetic as the general case,
+            # without sorting every knot into a new sequence.
+            k = int(np.searchsorted(self.plan.t, float(t), side="right")) - 1
+            seg = min(max(k, 0), direction.size - 1)
+            motor = float(cmd) + (half * direction[seg] if b.compensation else 0.0)
+            if k < 0:  # before the first knot: the sequence starts at this sample
+                return np.asarray(motor - half * first_move)
+            return np.asarray(min(max(float(played[k]), motor - half), motor + half))
+        return self._geared_general(t, axis)
+
+    def _geared_general(self, t: np.ndarray, axis: str) -> np.ndarray:
+        """:meth:`geared` for any array of times: the knots and the query times sorted into one
+        sequence through the play operator."""
+        b = self.cfg.backlash
+        knots_a, half, direction, _, first_move = self._backlash_plan(axis)
         # Sample the input at query times and at the knots (exact for piecewise-linear input).
         # A knot is sampled at the end of the piece arriving there (so the output completes that
         # piece before a reversal flips the compensation); query times use the piece they start.
@@ -111,7 +149,7 @@ class Gimbal:
         motor = np.interp(all_t[order], self.plan.t, knots_a)
         if b.compensation:
             motor = motor + half * direction[seg]
-        out0 = motor[0] - half * moving[0]
+        out0 = motor[0] - half * first_move
         out_sorted = _play(motor, out0, half)
         out = np.empty_like(out_sorted)
         out[order] = out_sorted
@@ -132,5 +170,14 @@ class Gimbal:
         return out
 
     def actual(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
-        """True (azimuth, elevation) [deg] of the camera at times [s]: geared + vibration."""
+        """True (azimuth, elevation) [deg] of the camera at times [s]: geared + vibration. The
+        last one-time answer is kept (a frame asks for its sun vector and its irradiance at the
+        same time)."""
+        if np.ndim(t) == 0:
+            last = self.__dict__.get("_last_actual")
+            if last is not None and last[0] == float(t):
+                return tuple(np.copy(v) for v in last[1])  # type: ignore[return-value]
+            out = tuple(self.geared(t, a) + self.vibration(t, a) for a in AXES)
+            self._last_actual = (float(t), out)
+            return out  # type: ignore[return-value]
         return tuple(self.geared(t, a) + self.vibration(t, a) for a in AXES)  # type: ignore[return-value]

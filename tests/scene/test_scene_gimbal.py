@@ -110,3 +110,25 @@ def test_plan_has_knots_for_each_segment():
     plan = plan_trajectory(cfg)
     assert plan.end_time == 20.0
     np.testing.assert_allclose(plan.elevation, [10, -10])
+
+
+@pytest.mark.parametrize("name", ["sun-e-01.toml", "sun-e-02.toml", "alternatives/h0-sun-e-05.toml", "alternatives/h2-sun-e-04.toml"])
+def test_one_time_gearbox_equals_the_sequence_form(name):
+    """The gearbox at one time (the renderer asks per frame: played knots once, then one step)
+    is the general sorted-sequence form for a one-element array, bit for bit, at random
+    times, at the knots and just around them, before the first knot and after the last."""
+    from sunsim_testpaths import REPO
+
+    import sunsim
+
+    g = sunsim.load_scene(REPO / "scenes" / name).rig().gimbal
+    knots = g.plan.t
+    rng = np.random.default_rng(3)
+    times = np.concatenate([rng.uniform(-1.0, knots[-1] + 1.0, 200), knots, knots + 1e-9, knots - 1e-9])
+    for axis in ("azimuth", "elevation"):
+        if g._backlash_plan(axis) is None:
+            continue
+        for t in times:
+            one = g.geared(float(t), axis)
+            ref = g._geared_general(np.array([t]), axis)[0]
+            assert float(one) == float(ref), (axis, t)
