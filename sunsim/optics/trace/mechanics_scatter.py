@@ -65,7 +65,7 @@ DEFAULT_ANGLES_DEG = (0.0, 2.5, *(2.75 + 0.25 * k for k in range(18)), 7.5, 8.0,
                       16.0, 17.0, 18.0, 20.0, 22.0, 24.0, 26.0, 28.0, 29.0, 30.0, 32.0, 35.0)
 """Field angles [deg] of the default table. For the Sun-E lens two bands carry light: 2.9–6.5°,
 where the sun image straddles the edge of the sensor package's window (its walls scatter onto
-the die: up to ~2 % of the direct image's power, over a fraction of a degree, so in 0.25°
+the die: up to ~3 % of the direct image's power, over a fraction of a degree, so in 0.25°
 steps), and 16–29° at f/5, where the beam reaches the parts behind the stop."""
 
 DEFAULT_AZIMUTHS_DEG = (0.0, 22.5, 45.0, 67.5, 90.0)
