@@ -41,7 +41,7 @@ def render(
     """Render the sensor irradiance [W/m²] of a scene at one time: direct image, every ghost, flare."""
     from sunsim.core.errors import SunsimError
     from sunsim.io.irradiance_files import save_npz, save_png
-    from sunsim.optics.render import Renderer
+    from sunsim.optics.render import MECHANICS_SETTINGS, Renderer
     from sunsim.scene import load_scene
 
     sc = load_scene(scene_arg(scene))
@@ -58,8 +58,7 @@ def render(
     if f_number is not None:
         number_option(f_number, "--f-number", gt=0)
         sc.lens.stop_radius_for(f_number, file=scene, key="--f-number")
-    extra = {"mechanics_clipping": True, "mechanics_scatter": True} if mechanics else {}
-    renderer = Renderer(sc, scale, f_number=f_number, **extra)
+    renderer = Renderer(sc, scale, f_number=f_number, **(MECHANICS_SETTINGS if mechanics else {}))
     result = renderer.irradiance_at(t)
     save_npz(result, output)
     console.print(f"wrote {output}")

@@ -188,6 +188,8 @@ class ReferenceScene:
 
     @cached_property
     def _aim(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        from sunsim.optics.mitsuba_scene import _sag
+
         lens = self.lens
         rows = []
         for k in range(lens.count):
@@ -195,7 +197,7 @@ class ReferenceScene:
             if not optic:
                 continue
             c, sa, z = float(lens.curvature[k]), float(lens.semi_aperture[k]), float(lens.z[k])
-            sag = c * sa * sa / (1.0 + math.sqrt(max(0.0, 1.0 - (c * sa) ** 2)))
+            sag = float(_sag(c, np.float64(sa)))
             rows.append((min(z, z + sag), z + 0.5 * sag, math.hypot(sa, 0.5 * sag)))
         rows.sort()
         a = np.array(rows, np.float64)
@@ -411,7 +413,7 @@ def trace_class_rays(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: i
     ``sun_cam`` and a 1 W/m² beam: a pilot of ``rays``/4 rays finds the contributing part of
     the entry plane, then ``rays`` rays are traced (``aim``: the scatter class's direction
     sampling, :meth:`ReferenceScene.scatter_sample`). Returns (index of each landing ray, x, y
-    [mm] in the lens frame's sensor plane, power (m, bands) [W], pilot landings); with
+    [mm] in the lens frame's sensor plane, power (m, bands) [W]); with
     ``skip_if_pilot_empty`` no main rays are traced when the pilot found none (empty arrays)."""
     cls = PathClass.parse(cls) if isinstance(cls, str) else cls
     rng = component_rng(seed, f"mitsuba-reference {cls.name}")
@@ -420,15 +422,9 @@ def trace_class_rays(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: i
     i, *_ = trace_class(ref, cls, o, d, w, rng, aim=aim)
     if skip_if_pilot_empty and i.size == 0:
         z = np.zeros(0)
-        return np.zeros(0, np.int64), z, z, np.zeros((0, len(ref.band_weights))), 0
-    focus = None
-    if i.size >= 20:
-        c = xy[i].mean(axis=0)
-        rad = float(np.max(np.hypot(*(xy[i] - c).T))) * 1.15 + 0.3
-        if rad < ref.entry_radius:
-            focus = (float(c[0]), float(c[1]), rad)
-    o, d, w, xy = _sun_rays(ref, sun_cam, rays, rng, focus)
-    return (*trace_class(ref, cls, o, d, w, rng, aim=aim), int(i.size))
+        return np.zeros(0, np.int64), z, z, np.zeros((0, len(ref.band_weights)))
+    o, d, w, _ = _sun_rays(ref, sun_cam, rays, rng, _focus(xy[i], ref.entry_radius))
+    return trace_class(ref, cls, o, d, w, rng, aim=aim)
 
 
 def render_class(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: int = 200_000, seed: int = 0,
@@ -436,7 +432,7 @@ def render_class(ref: ReferenceScene, sun_cam, cls: PathClass | str, rays: int =
     """The converged image of one path class for the camera-frame sun vector ``sun_cam`` and a
     1 W/m² beam (rays as :func:`trace_class_rays`)."""
     cls = PathClass.parse(cls) if isinstance(cls, str) else cls
-    i, x, y, pw, _ = trace_class_rays(ref, sun_cam, cls, rays, seed, aim)
+    i, x, y, pw = trace_class_rays(ref, sun_cam, cls, rays, seed, aim)
     g = ref.grid
     px, py = g.to_pixels(x, y)
     col, row = np.floor(px + 0.5).astype(np.int64), np.floor(py + 0.5).astype(np.int64)

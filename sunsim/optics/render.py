@@ -25,6 +25,7 @@ import math
 from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from types import MappingProxyType
 
 import numba
 import numpy as np
@@ -147,6 +148,10 @@ class RenderOptions:
     def __post_init__(self) -> None:
         object.__setattr__(self, "band_edges_nm", tuple(float(e) for e in self.band_edges_nm))
 
+
+MECHANICS_SETTINGS = MappingProxyType({"mechanics_clipping": True, "mechanics_scatter": True})
+""":class:`RenderOptions` fields that render with the lens mechanics (clipping and flare from the
+Mitsuba-traced tables): the ``mechanics`` source, ``sunsim render --mechanics``."""
 
 _TIMING_FIELDS = frozenset({"keyframe_spacing_deg", "cache_size", "background_interval", "background_exact_level",
                             "background_exact_extent_px"})

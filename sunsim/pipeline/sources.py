@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sunsim.core.errors import SunsimError
-from sunsim.optics.render import BACKGROUND_INTERVAL, Renderer
+from sunsim.optics.render import BACKGROUND_INTERVAL, MECHANICS_SETTINGS, Renderer
 
 NO_SATURATION_A = 1.0
 """Saturation current [A] of the v2e-style pixel: far above any photocurrent (no saturation)."""
@@ -136,7 +136,7 @@ def _full(ctx: SourceContext, scatter_scale: float = 1.0) -> Source:
 @register_source("mechanics")
 def _mechanics(ctx: SourceContext, scatter_scale: float = 1.0) -> Source:
     scale, meta = _scatter_scale(scatter_scale)
-    r = ctx.renderer(scatter=True, scatter_scale=scale, mechanics_clipping=True, mechanics_scatter=True)
+    r = ctx.renderer(scatter=True, scatter_scale=scale, **MECHANICS_SETTINGS)
     return Source("mechanics", r.total_at, r, metadata={"source": "mechanics", **meta})
 
 

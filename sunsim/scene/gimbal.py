@@ -55,6 +55,8 @@ class Gimbal:
         self.cfg = cfg
         self.plan = plan_trajectory(cfg, duration)
         self.duration = duration
+        self._backlash_cache: dict[str, tuple | None] = {}
+        self._last_actual: tuple[float, tuple[np.ndarray, np.ndarray]] | None = None
         vib = cfg.vibration
         self._jitter: dict[str, SineSum] = {}
         self._jumps: dict[str, tuple[np.ndarray, np.ndarray]] = {}
@@ -82,7 +84,7 @@ class Gimbal:
         """Knot data of one axis's gearbox, computed once: (knot angles, half play, direction of
         the current or most recent motion per knot interval, the played output at each knot, the
         sign of the first motion) — None when there is no play to take up."""
-        cache = self.__dict__.setdefault("_backlash_cache", {})
+        cache = self._backlash_cache
         if axis in cache:
             return cache[axis]
         b = self.cfg.backlash
@@ -174,7 +176,7 @@ class Gimbal:
         last one-time answer is kept (a frame asks for its sun vector and its irradiance at the
         same time)."""
         if np.ndim(t) == 0:
-            last = self.__dict__.get("_last_actual")
+            last = self._last_actual
             if last is not None and last[0] == float(t):
                 return tuple(np.copy(v) for v in last[1])  # type: ignore[return-value]
             out = tuple(self.geared(t, a) + self.vibration(t, a) for a in AXES)

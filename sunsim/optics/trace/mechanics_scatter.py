@@ -262,7 +262,7 @@ def build_table(renderer, angles_deg=DEFAULT_ANGLES_DEG, rays: int = 150_000, se
     for a, k in steps:
         t, p = math.radians(angles[a]), math.radians(azimuths[k])
         sun = np.array([math.sin(t) * math.cos(p), math.sin(t) * math.sin(p), math.cos(t)])
-        i, x, y, pw, _ = trace_class_rays(mech, sun, "scatter", rays, seed + len(azimuths) * a + k, aim,
+        i, x, y, pw = trace_class_rays(mech, sun, "scatter", rays, seed + len(azimuths) * a + k, aim,
                                           skip_if_pilot_empty=True)
         if i.size == 0:
             continue
