@@ -76,7 +76,8 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
         "stage_s": s.stage_s, "steps": s.steps, "renders": s.renders, "rejected": s.rejected,
         "steps_per_s": s.steps / wall, "renders_per_s": s.renders / wall,
         "ms_per_step_pixel": 1e3 * s.stage_s["pixel model"] / steps,
-        "ms_per_render": 1e3 * s.stage_s["optics"] / max(s.renders, 1),
+        "ms_per_render": 1e3 * s.optics_busy_s / max(s.renders, 1),
+        "optics_busy_s": s.optics_busy_s,
         "pixels_visited": s.pixels_updated / (steps * s.n_pixels),
         "segments_flagged": s.segments_flagged / (steps * s.n_segments),
         "peak_rss_mib": peak, "_events": ev,
@@ -88,7 +89,7 @@ def cost_model(s, wall: float) -> dict:
     """Time per frame, per pixel update and per event of each stage [µs], from a summary."""
     st, ev = s.stage_s, max(s.n_events, 1)
     return {
-        "optics_us_per_render": 1e6 * st["optics"] / max(s.renders, 1),
+        "optics_us_per_render": 1e6 * s.optics_busy_s / max(s.renders, 1),
         "pixel_us_per_step": 1e6 * st["pixel model"] / max(s.steps, 1),
         "pixel_ns_per_update": 1e9 * st["pixel model"] / max(s.pixels_updated, 1),
         "writing_ns_per_event": 1e9 * st["writing"] / ev,
@@ -121,7 +122,8 @@ def report(r: dict, console) -> None:
         f"(CPU {r['cpu_s']:.2f} s = {r['x_realtime_cpu']:.0f}×: the figure to compare when other jobs share the cores); "
         f"{r['events']} events ({r['events_per_wall_s']:.0f} ev/s wall); peak RSS {r['peak_rss_mib']:.0f} MiB\n"
         f"  setup   {st.get('setup', 0.0):6.2f} s  (renderer, telemetry, file; not in the stages below)\n"
-        f"  optics  {st['optics']:6.2f} s  {r['renders']} renders ({r['renders_per_s']:.1f}/s, {r['ms_per_render']:.1f} ms each)\n"
+        f"  optics  {st['optics']:6.2f} s  waited for {r['renders']} renders ({r['renders_per_s']:.1f}/s), which took "
+        f"{r['optics_busy_s']:.2f} s ({r['ms_per_render']:.1f} ms each) on the render-ahead thread\n"
         f"  pixels  {st['pixel model']:6.2f} s  {r['steps']} steps ({r['steps_per_s']:.1f}/s, {r['ms_per_step_pixel']:.1f} ms each), "
         f"{r['rejected']} rejected proposals; per step {100 * r['pixels_visited']:.2f} % pixels updated, "
         f"{100 * r['segments_flagged']:.2f} % segments flagged, {r['substeps_per_update']:.2f} substeps per update\n"

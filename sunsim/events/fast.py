@@ -67,31 +67,31 @@ PRM_FIELDS = ("gain", "dark", "esat32", "tau_a", "tau_b", "tau_hp", "inv_tau_hp"
 P_TAB = 12
 """Start of the noise-rate table (:func:`sunsim.events.noise.noise_table`) in ``prm``, after the scalars."""
 
-_u01 = nb.njit(cache=True, error_model="numpy")(uniform_scalar)
-_substep_end = nb.njit(cache=True, inline="always", error_model="numpy")(substep_end)
+_u01 = nb.njit(cache=True, nogil=True, error_model="numpy")(uniform_scalar)
+_substep_end = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(substep_end)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _d_near(z, em1h, dt, tau, tau_h):
     """D of the high-pass term for τ near τ_h (|z| < 1): (E_h + 1)·expm1(z)/z·dt/(τ τ_h)."""
     phi = math.expm1(z) / z if z != 0.0 else 1.0
     return (em1h + 1.0) * phi * (dt / (tau * tau_h))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _exp_draw(key, pix, k):
     """An Exp(1) variate from draw k of pixel pix: −ln u."""
     return -math.log(_u01(key, pix, k))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _catch_up(lf, hp, l0, ch, gain, dark, tau_a, tau_b, tau_hp, dtc):
     """(l_f, b) after ``dtc`` [s] with the held input (constant ln I = l0)."""
     cur_h = np.float64(ch) * gain + dark
     return _cascade(lf, hp, l0, l0, dtc, 1.0 / dtc, tau_a / cur_h + tau_b, tau_hp, math.expm1(-dtc / tau_hp))
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _cascade(lf0, b0, x0, x1, dt, inv_dt, tau, tau_h, em1h):
     """Scalar twin of :func:`sunsim.events.pixel.cascade_step` (same branches and operation order)."""
     a = dt / tau
@@ -107,7 +107,7 @@ def _cascade(lf0, b0, x0, x1, dt, inv_dt, tau, tau_h, em1h):
     return lf1, b1
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _band_ok(lf, hp, l_in, ref, con, coff, d, drift):
     """True if no input path inside [l_in − d, l_in + d] [ln] can make the pixel fire within the
     deferral horizon: the low-pass stays in the hull [lo, hi] of its state and the band, and the
@@ -119,7 +119,7 @@ def _band_ok(lf, hp, l_in, ref, con, coff, d, drift):
     return (lo - (hp + dh) > ref - coff) and (hi - (hp - dh) < ref + con)
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _safe(lf, l_in, hp, ref, rel, con, coff, tau, inv_tau_hp, sat, t1):
     """Scalar twin of :func:`sunsim.events.pixel.safe_time`."""
     if sat:
@@ -142,7 +142,7 @@ def _safe(lf, l_in, hp, ref, rel, con, coff, tau, inv_tau_hp, sat, t1):
     return t1 + SAFETY * min(ref + con - s, s - (ref - coff)) / rate
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, prm, width, height,
                  changed, seg_next, seg_safe, ox, oy, ot, op, n, seg_start, stats, sub_dlog, sub_dt,
                  e_lo, e_hi, e_prev, defer_dlog):
@@ -480,7 +480,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     return n, height * nsx, 0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def segment_minima(values, width, height, out):
     """Per-segment minimum of a flat per-pixel array (in place into ``out``)."""
     nsx = (width + SEG - 1) // SEG
@@ -493,7 +493,7 @@ def segment_minima(values, width, height, out):
                 out[sg] = v
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def pack_sorted(ox, oy, ot, op, n, out):
     """Fill the EVENT_DTYPE array ``out`` (length n) with the buffered events sorted by time.
 

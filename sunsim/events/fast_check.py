@@ -21,7 +21,7 @@ def n_segments(width: int, height: int) -> int:
     return height * ((width + SEG - 1) // SEG)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _segment_ratio(e1, e_held, esat, edark, tol, i0, i1, buf):
     """Largest |Δc|/(min(c) + E_dark) over pixels i0..i1−1 changed beyond tol (strict IEEE float32).
 
@@ -46,7 +46,7 @@ def _segment_ratio(e1, e_held, esat, edark, tol, i0, i1, buf):
     return buf[0]
 
 
-@nb.njit(cache=True, fastmath=True)
+@nb.njit(cache=True, nogil=True, fastmath=True)
 def _flag_exact(e1, e_held, esat_bits, esat, edark, width, height, changed, ratio):
     """Flag segments where min(E, E_sat) differs from the held value in any bit; True if E may be bad.
 
@@ -86,7 +86,7 @@ def _flag_exact(e1, e_held, esat_bits, esat, edark, width, height, changed, rati
     return top > nanbits
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def _bad_input(e1):
     """True if ``e1`` holds a NaN or a negative number (−0.0 is fine)."""
     for v in e1:
@@ -95,7 +95,7 @@ def _bad_input(e1):
     return False
 
 
-@nb.njit(cache=True, fastmath=True)
+@nb.njit(cache=True, nogil=True, fastmath=True)
 def _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio):
     """Flag segments where some |Δc| > tol·(c_held + E_dark): Σ max(|Δc| − tol·(…), 0) > 0 (exact),
     or where a pixel enters or leaves saturation (never deferred: it resets the pixel)."""
@@ -128,7 +128,7 @@ def _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio):
                 ratio[0] = max(ratio[0], _segment_ratio(e1, e_held, esat, edark, tol, b, min(b + SEG, row + width), buf))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _segment_ratio_band(e1, e_lo, e_hi, e_prev, esat, edark, i0, i1):
     """Largest |Δc|/(min(c) + E_dark) over pixels i0..i1−1 outside their deferral band, Δc taken
     from the previous frame ``e_prev`` (where these pixels' ramps start), not the held input."""
@@ -141,7 +141,7 @@ def _segment_ratio_band(e1, e_lo, e_hi, e_prev, esat, edark, i0, i1):
     return m
 
 
-@nb.njit(cache=True, fastmath=True)
+@nb.njit(cache=True, nogil=True, fastmath=True)
 def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, height, changed, ratio):
     """Flag segments where some clipped input leaves its pixel's deferral band [e_lo, e_hi]
     (a branch-free count per segment, vectorised over full segments; the bands hold saturation:

@@ -203,6 +203,11 @@ class EventSimulator:
         Passed to :class:`PixelArray`.
     record_steps:
         Keep every step length in ``stats.step_lengths`` [s].
+    render_ahead:
+        If ``irradiance`` has a ``prefetch(t)`` method (:class:`~sunsim.events.ahead.AheadIrradiance`),
+        ask it for the next proposal's frame before advancing the pixels, so that the two run
+        concurrently (frame and fixed-step policies, whose next proposal is known then; the
+        events are the same).
     """
 
     def __init__(
@@ -220,6 +225,7 @@ class EventSimulator:
         backend: str = "auto",
         static_tolerance: float = 0.0,
         record_steps: bool = False,
+        render_ahead: bool = True,
     ):
         if not (0 <= t_start < t_end):
             raise ValueError(f"need 0 <= t_start < t_end, got {t_start}, {t_end}")
@@ -236,6 +242,8 @@ class EventSimulator:
         cfg = HotPixelFilterConfig() if hot_pixel_filter is True else (hot_pixel_filter or None)
         self.hot_filter = OnlineHotPixelFilter(params.width, params.height, cfg) if cfg else None
         self.record_steps = record_steps
+        prefetch = getattr(irradiance, "prefetch", None)
+        self._prefetch = prefetch if render_ahead and isinstance(policy, (FrameSteps, FixedSteps)) else None
         self.stats = SimStats()
 
     @classmethod
@@ -261,6 +269,8 @@ class EventSimulator:
             parts = []
             while t < t_chunk_end - 1e-12:
                 t1, e1, dlog = self._propose(t, dt, t_chunk_end)
+                if self._prefetch is not None and t1 < self.t_end:
+                    self._prefetch(self._next_proposal(t, t1, dlog, t_chunk_end, c))
                 ev, s = arr.step(e1, t1, checked=True)
                 st.steps += 1
                 st.pixel_events += len(ev)
@@ -290,6 +300,21 @@ class EventSimulator:
             raise ValueError(f"irradiance({t}) has shape {e.shape}, expected {(self.params.height, self.params.width)}")
         return e
 
+    def _step_end(self, t: float, dt: float, t_limit: float) -> float:
+        """The end of a step proposed from ``t`` [s] with length ``dt`` [s] (frame times: the next
+        frame), cut at ``t_limit`` (the chunk boundary), without leaving a sliver before it."""
+        pol = self.policy
+        t1 = min(pol.next_time(t) if isinstance(pol, FrameTimes) else t + dt, t_limit)
+        if t_limit - t1 < pol.dt_min:
+            t1 = t_limit
+        return t1
+
+    def _next_proposal(self, t: float, t1: float, dlog: float, t_chunk_end: float, c: int) -> float:
+        """The end of the first proposal after the step [t, t1] of chunk ``c`` (frame and fixed-step
+        policies: it depends only on the step and its checked change ``dlog``)."""
+        limit = t_chunk_end if t1 < t_chunk_end - 1e-12 else min(self.t_end, self.t_start + (c + 2) * self.chunk)
+        return self._step_end(t1, self._next_dt(t1 - t, dlog, 0.0, 0), limit)
+
     def _propose(self, t: float, dt: float, t_limit: float) -> tuple[float, np.ndarray, float]:
         """Choose and check the next step end: (t1, irradiance at t1, max |Δ ln I|)."""
         pol, arr = self.policy, self.pixels
@@ -304,9 +329,7 @@ class EventSimulator:
             if crossing < t + dt:
                 dt = min(dt, max(crossing - t, 0.0) + pol.timing_tolerance)
         while True:
-            t1 = min(t + dt, t_limit)
-            if t_limit - t1 < pol.dt_min:  # do not leave a sliver before the chunk boundary
-                t1 = t_limit
+            t1 = self._step_end(t, dt, t_limit)
             e1 = self._frame(t1)
             # the run's last step takes every deferred input change (exact final state: no
             # crossing is left hidden below the static tolerance at the end of the run)
@@ -329,9 +352,7 @@ class EventSimulator:
         """The next step of :class:`FrameTimes`: to the next frame time, or to ``t_limit`` (the
         chunk boundary; the sliver rule of :meth:`_propose` applies); never rejected."""
         pol, arr = self.policy, self.pixels
-        t1 = min(pol.next_time(t), t_limit)
-        if t_limit - t1 < pol.dt_min:
-            t1 = t_limit
+        t1 = self._step_end(t, 0.0, t_limit)
         e1 = self._frame(t1)
         arr.static_tolerance = 0.0 if t1 >= self.t_end else self.static_tolerance
         return t1, e1, math.log1p(arr.check(e1))

@@ -287,15 +287,16 @@ class Renderer:
             self._cache.popitem(last=False)
         return kf
 
-    def _unit_placed(self, t_s: float) -> tuple[list[Placed], float]:
-        """(path images, shifts and weights for a 1 W/m² beam, beam irradiance [W/m²]) at ``t_s``."""
+    def _unit_placed(self, t_s: float, only=None) -> tuple[list[Placed], float]:
+        """(path images, shifts and weights for a 1 W/m² beam, beam irradiance [W/m²]) at ``t_s``
+        (``only``: just the path images it accepts, see :func:`~sunsim.optics.trace.motion.blend`)."""
         times = self.keyframe_times
         t = float(np.clip(t_s, times[0], times[-1]))
         k = int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2))
         a, b = self.keyframe(k), self.keyframe(k + 1)
         sun = np.asarray(self.rig.sun_vector(t), dtype=np.float64)
         beam = float(self.rig.irradiance(t))
-        return blend(a, b, t, sun / np.linalg.norm(sun)), beam
+        return blend(a, b, t, sun / np.linalg.norm(sun), only), beam
 
     def placed_at(self, t_s: float) -> list[Placed]:
         """Path images, shifts and weights [W/m²] of the frame at time ``t_s`` [s]."""
@@ -320,8 +321,7 @@ class Renderer:
         dtk = self.background_interval
         if not dtk > 0:
             return compose_placed(self.placed_at(t_s), self.grid)
-        placed, beam = self._unit_placed(t_s)
-        direct = [p for p in placed if self._exact_path(p.image)]
+        direct, beam = self._unit_placed(t_s, only=self._exact_path)
         t = float(t_s)
         k = math.floor(t / dtk)
         g = t / dtk - k
@@ -345,8 +345,8 @@ class Renderer:
         if k in cache:
             cache.move_to_end(k)
             return cache[k]
-        placed, _ = self._unit_placed(k * self.background_interval)
-        img = compose_placed([p for p in placed if not self._exact_path(p.image)], self.grid)
+        placed, _ = self._unit_placed(k * self.background_interval, only=lambda im: not self._exact_path(im))
+        img = compose_placed(placed, self.grid)
         cache[k] = img
         while len(cache) > 4:
             cache.popitem(last=False)

@@ -73,6 +73,10 @@ class RunOptions:
     """Length [s] of the event chunks the run yields (the file's commit unit)."""
     metadata: Mapping[str, Any] = field(default_factory=dict)
     """Merged into the file's metadata (JSON-able values)."""
+    render_ahead: bool = True
+    """Render the next frame on a second thread while the pixel model advances the current one
+    (:mod:`sunsim.events.ahead`). The events are the same either way, so this is not part of
+    :meth:`describe` (nor of a run's fingerprint)."""
 
     def __post_init__(self) -> None:
         for name in ("source_params", "pixel_overrides", "metadata"):
@@ -96,6 +100,8 @@ class RunOptions:
         """JSON-able description (for fingerprints and file metadata)."""
         out: dict[str, Any] = {}
         for f in fields(self):
+            if f.name in _NOT_DESCRIBED:
+                continue
             v = getattr(self, f.name)
             if isinstance(v, Mapping):
                 v = {k: v[k] for k in sorted(v)}
@@ -103,6 +109,10 @@ class RunOptions:
                 v = {"policy": type(v).__name__, **{g.name: getattr(v, g.name) for g in fields(v)}}
             out[f.name] = v
         return out
+
+
+_NOT_DESCRIBED = frozenset({"render_ahead"})
+""":class:`RunOptions` fields that change how fast a run computes, never its events."""
 
 
 def default_static_tolerance(params: Any, short_term_instability: float = 0.0) -> float:

@@ -14,7 +14,7 @@ bit for bit (the seeds derive from the scene's master seed).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,7 @@ import numpy as np
 
 from sunsim.core.errors import SunsimError
 from sunsim.core.geometry import binned_coordinate
+from sunsim.events.ahead import AheadIrradiance
 from sunsim.events.simulator import SimStats
 from sunsim.pipeline.events import event_simulator, with_overrides
 from sunsim.pipeline.options import RunOptions
@@ -42,26 +43,15 @@ class Chunk:
 
 @dataclass
 class RunStats:
-    """What a run cost so far: wall time per stage [s], irradiance evaluations, and the event
-    simulator's own counters (:class:`~sunsim.events.simulator.SimStats`, once it runs)."""
+    """What a run cost so far: wall time per stage [s] (``optics``: the time the run waited for
+    frames; with ``render_ahead`` most rendering overlaps the pixel model), irradiance
+    evaluations, the wall time the renderer ran (``optics_busy_s``, on either thread), and the
+    event simulator's own counters (:class:`~sunsim.events.simulator.SimStats`, once it runs)."""
 
     stage_s: dict[str, float] = field(default_factory=lambda: {"setup": 0.0, "optics": 0.0, "ghost annotations": 0.0})
     renders: int = 0
+    optics_busy_s: float = 0.0
     sim: SimStats = field(default_factory=SimStats)
-
-
-class _TimedIrradiance:
-    """Wraps an irradiance(t) callable and accounts its wall time and calls."""
-
-    def __init__(self, source: Callable[[float], np.ndarray], stats: RunStats):
-        self.source, self.stats = source, stats
-
-    def __call__(self, t: float) -> np.ndarray:
-        t0 = time.perf_counter()
-        out = self.source(t)
-        self.stats.stage_s["optics"] += time.perf_counter() - t0
-        self.stats.renders += 1
-        return out
 
 
 def ghost_table(renderer: Any, times: np.ndarray) -> dict[str, np.ndarray]:
@@ -181,8 +171,8 @@ class Run:
         wall0 = time.perf_counter()
         st, opts, scene = self.stats, self.options, self.scene
         ins = scene.config.sun.instability
-        sim = event_simulator(_TimedIrradiance(self.source.irradiance, st), self.params, self.t_start, self.t_end,
-                              seed=scene.seed, options=opts,
+        ahead = AheadIrradiance(self.source.irradiance)
+        sim = event_simulator(ahead, self.params, self.t_start, self.t_end, seed=scene.seed, options=opts,
                               short_term_instability=float(ins.short_term) if ins is not None else 0.0)
         st.sim = sim.stats
         st.stage_s["setup"] += time.perf_counter() - wall0  # nothing is rendered before the first chunk
@@ -190,17 +180,28 @@ class Run:
         inside = (tel_times[(tel_times >= self.t_start) & (tel_times <= self.t_end)] if opts.annotate_ghosts
                   else tel_times[:0])
         done, n_chunks = 0, sim.n_chunks
-        for i, events in enumerate(sim.run()):
-            t_now = min(self.t_end, self.t_start + (i + 1) * sim.chunk)
-            last = i == n_chunks - 1
-            k = len(inside) if last else int(np.searchsorted(inside, t_now + 1e-9, side="right"))
-            ghosts = None
-            if opts.annotate_ghosts and (k > done or last):
-                t0 = time.perf_counter()
-                ghosts = ghost_table(self.renderer, inside[done:k])
-                done = k
-                st.stage_s["ghost annotations"] += time.perf_counter() - t0
-            yield Chunk(events, t_now, ghosts)
+        try:
+            for i, events in enumerate(sim.run()):
+                self._account(ahead)
+                t_now = min(self.t_end, self.t_start + (i + 1) * sim.chunk)
+                last = i == n_chunks - 1
+                k = len(inside) if last else int(np.searchsorted(inside, t_now + 1e-9, side="right"))
+                ghosts = None
+                if opts.annotate_ghosts and (k > done or last):
+                    ahead.idle()  # the annotations read the renderer the worker may be using
+                    self._account(ahead)
+                    t0 = time.perf_counter()
+                    ghosts = ghost_table(self.renderer, inside[done:k])
+                    done = k
+                    st.stage_s["ghost annotations"] += time.perf_counter() - t0
+                yield Chunk(events, t_now, ghosts)
+        finally:
+            ahead.close()
+            self._account(ahead)
+
+    def _account(self, ahead: AheadIrradiance) -> None:
+        st = self.stats
+        st.stage_s["optics"], st.renders, st.optics_busy_s = ahead.wait_s, ahead.calls, ahead.busy_s
 
 
 def run(scene: Any, *, start: float = 0.0, duration: float | None = None, resolution_scale: float = 1.0,

@@ -41,7 +41,11 @@ class SimulationSummary:
     wall_s: float
     stage_s: dict[str, float] = field(default_factory=dict)
     renders: int = 0
-    """Irradiance evaluations (accepted and rejected proposals)."""
+    """Irradiance evaluations (accepted and rejected proposals, and frames rendered ahead for a
+    proposal that was then not made)."""
+    optics_busy_s: float = 0.0
+    """Wall time the renderer ran [s]; with render-ahead most of it overlaps the pixel model,
+    and ``stage_s["optics"]`` is only the time the run waited for frames."""
     sim: SimStats = field(default_factory=SimStats)
     """The event simulator's counters: steps, rejected proposals (each cost one render), pixel
     updates and changed 64-pixel row segments summed over steps."""
@@ -118,6 +122,6 @@ def write(run: Run, path: str | Path, *, resume: bool = False, progress: Progres
     stage["writing"] = write_s
     return SimulationSummary(
         path=Path(path), t_start=run.t_start, t_end=run.t_end, n_events=writer.stats.n_events, n_on=writer.stats.n_on,
-        wall_s=wall, stage_s=stage, renders=st.renders, sim=st.sim,
+        wall_s=wall, stage_s=stage, renders=st.renders, optics_busy_s=st.optics_busy_s, sim=st.sim,
         n_pixels=w * h, n_segments=h * -(-w // 64),
     )

@@ -99,3 +99,22 @@ def test_killed_simulation_resumes_to_the_identical_file(simulated, tmp_path):
     result = runner.invoke(app, ["simulate", str(scene_path(1)), "-o", str(out), *ARGS, "--resume"])
     assert result.exit_code == 0, result.output
     np.testing.assert_array_equal(read_events(out), read_events(simulated))
+
+
+def test_render_ahead_changes_nothing_but_the_speed(simulated, tmp_path):
+    """The renderer working one frame ahead on a second thread (the default), with the ghost
+    annotations reading the same renderer between chunks, writes the file a serial run writes."""
+    import sunsim
+    from sunsim.pipeline import RunOptions, simulate
+
+    serial = tmp_path / "serial.h5"
+    s = simulate(sunsim.load_scene(scene_path(1)), serial, start=29.0, duration=0.06, resolution_scale=0.125,
+                 options=RunOptions(render_ahead=False))
+    ev, ref = read_events(serial), read_events(simulated)
+    assert ev.size > 100 and np.array_equal(ev, ref)
+    for name in ("ghosts", "telemetry"):
+        a, b = read_table(serial, name)[0], read_table(simulated, name)[0]
+        assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    assert read_metadata(serial)["metadata"] == read_metadata(simulated)["metadata"]
+    # serial: the run waits for every frame as long as the renderer works on it
+    assert s.stage_s["optics"] == pytest.approx(s.optics_busy_s, rel=0.02) and s.optics_busy_s > 0

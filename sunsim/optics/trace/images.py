@@ -208,6 +208,7 @@ def compose_window(images: list[PathImage], grid: SensorGrid, shifts_px: list[tu
         x_hi, y_hi = min(grid.width, x_hi), min(grid.height, y_hi)
         if x_lo < x_hi and y_lo < y_hi:
             windows.append((b, members, x_lo, y_lo, x_hi, y_hi))
+    windows = _merge_overlapping(windows)
     if sum((w[4] - w[2]) * (w[5] - w[3]) for w in windows) > grid.width * grid.height // 2:
         # the windows cover much of the sensor: one canvas per level for all is cheaper
         return compose(images, grid, shifts_px, weights, out=out)
@@ -218,6 +219,27 @@ def compose_window(images: list[PathImage], grid: SensorGrid, shifts_px: list[tu
         compose(moved, sub, [shifts_px[n] for n in members], [weights[n] for n in members],
                 out=out[y_lo:y_hi, x_lo:x_hi])
     return out
+
+
+def _merge_overlapping(windows: list[tuple]) -> list[tuple]:
+    """Windows (level, members, x_lo, y_lo, x_hi, y_hi) with those of one level that overlap
+    joined into their bounding box: one canvas and one upsampling pass instead of several over
+    the same pixels (the halos around the sun image overlap it and each other)."""
+    windows = list(windows)
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(windows)):
+            for k in range(i + 1, len(windows)):
+                a, c = windows[i], windows[k]
+                if a[0] == c[0] and a[2] < c[4] and c[2] < a[4] and a[3] < c[5] and c[3] < a[5]:
+                    windows[i] = (a[0], a[1] + c[1], min(a[2], c[2]), min(a[3], c[3]), max(a[4], c[4]), max(a[5], c[5]))
+                    del windows[k]
+                    merged = True
+                    break
+            if merged:
+                break
+    return windows
 
 
 _MARGIN = 2  # level pixels around the sensor on each level canvas

@@ -18,6 +18,7 @@ error against direct renders is measured by the tests and the benchmark.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,21 +61,40 @@ def keyframe_times(sun_vector, duration_s: float, spacing_deg: float, max_gap_s:
     return np.asarray(out)
 
 
-def blend(a: Keyframe, b: Keyframe, t_s: float, sun: NDArray[np.float64]) -> list[tuple[PathImage, tuple[float, float], float]]:
-    """(image, shift [px], weight) for every path image of keyframes ``a`` and ``b`` at time
-    ``t_s`` [s] with true sun vector ``sun`` (weights for 1 W/m²; see the module docstring)."""
-    span = b.t_s - a.t_s
-    f = 0.0 if span <= 0 else float(np.clip((t_s - a.t_s) / span, 0.0, 1.0))
-    q = pinhole_coords(np.asarray(sun, dtype=np.float64))
+def _pair_jacobians(a: Keyframe, b: Keyframe) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Per image of ``a`` and of ``b``: the Jacobian used to shift it between the two keyframes
+    (the mean of its own and the same path's at the other keyframe, else its own), stacked
+    (n, 2, 2). Kept for the last pair asked (a frame interval blends the same pair ~100 times)."""
+    last = _PAIR_CACHE.get("last")
+    if last is not None and last[0] is a and last[1] is b:
+        return last[2]
     ja = {im.name: im.jacobian for im in a.images}
     jb = {im.name: im.jacobian for im in b.images}
     out = []
-    for kf, weight, other in ((a, 1.0 - f, jb), (b, f, ja)):
-        if weight <= 0:
+    for kf, other in ((a, jb), (b, ja)):
+        js = [0.5 * (im.jacobian + other[im.name]) if im.name in other else im.jacobian for im in kf.images]
+        out.append(np.asarray(js, dtype=np.float64).reshape(len(js), 2, 2))
+    _PAIR_CACHE["last"] = (a, b, (out[0], out[1]))
+    return out[0], out[1]
+
+
+_PAIR_CACHE: dict[str, tuple] = {}
+
+
+def blend(a: Keyframe, b: Keyframe, t_s: float, sun: NDArray[np.float64],
+          only: Callable[[PathImage], bool] | None = None) -> list[Placed]:
+    """(image, shift [px], weight) for every path image of keyframes ``a`` and ``b`` at time
+    ``t_s`` [s] with true sun vector ``sun`` (weights for 1 W/m²; see the module docstring);
+    ``only``: just the images it accepts."""
+    span = b.t_s - a.t_s
+    f = 0.0 if span <= 0 else float(np.clip((t_s - a.t_s) / span, 0.0, 1.0))
+    q = pinhole_coords(np.asarray(sun, dtype=np.float64))
+    out = []
+    for kf, weight, j in zip((a, b), (1.0 - f, f), _pair_jacobians(a, b)):
+        if weight <= 0 or not kf.images:
             continue
         dq = q - kf.q
-        for im in kf.images:
-            j = 0.5 * (im.jacobian + other[im.name]) if im.name in other else im.jacobian
-            s = j @ dq
-            out.append(Placed(im, (float(s[0]), float(s[1])), weight))
+        # shift = J @ dq for every image at once (a stacked matmul: bit for bit the per-image product)
+        s = (j @ dq).tolist()
+        out.extend(Placed(im, (x, y), weight) for im, (x, y) in zip(kf.images, s) if only is None or only(im))
     return out

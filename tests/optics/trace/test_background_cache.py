@@ -65,3 +65,42 @@ def test_the_interpolation_error_grows_with_the_knot_spacing(preview_renderer):
     fine, coarse = worst(BACKGROUND_INTERVAL), worst(10 * BACKGROUND_INTERVAL)
     assert 0 < fine <= TOLERANCE
     assert coarse > 20 * fine
+
+
+def test_window_composition_of_the_exact_paths_equals_full(preview_renderer):
+    """The exact paths (direct image, the halos around it, focused ghosts): overlapping windows
+    of one level are composed together, and the sum still equals the full composition."""
+    from sunsim.optics.trace.images import compose, compose_window
+
+    r = preview_renderer
+    placed, _ = r._unit_placed(30.2, only=r._exact_path)
+    assert len(placed) >= 4
+    ims, sh, wt = [p.image for p in placed], [p.shift for p in placed], [p.weight for p in placed]
+    full = compose(ims, r.grid, sh, wt)
+    win = compose_window(ims, r.grid, sh, wt, np.zeros_like(full))
+    np.testing.assert_allclose(win, full, rtol=1e-5, atol=1e-6 * float(full.max()))
+    assert float(full.max()) > 0
+
+
+def test_overlapping_windows_of_one_level_merge():
+    from sunsim.optics.trace.images import _merge_overlapping
+
+    a, b = (2, [0], 0, 0, 10, 10), (2, [1], 5, 5, 20, 20)
+    other_level, apart = (4, [2], 0, 0, 12, 12), (2, [3], 30, 0, 40, 10)
+    out = _merge_overlapping([a, other_level, b, apart])
+    assert sorted(out, key=lambda w: (w[0], w[2])) == [(2, [0, 1], 0, 0, 20, 20), (2, [3], 30, 0, 40, 10), other_level]
+    # a chain: the union of the first two reaches the third
+    chain = _merge_overlapping([(1, [0], 0, 0, 10, 10), (1, [1], 9, 0, 19, 10), (1, [2], 18, 0, 30, 10)])
+    assert chain == [(1, [0, 1, 2], 0, 0, 30, 10)]
+    # touching edges do not overlap
+    assert len(_merge_overlapping([(1, [0], 0, 0, 10, 10), (1, [1], 10, 0, 20, 10)])) == 2
+
+
+def test_blend_of_a_subset_is_that_subset_of_the_whole_blend(preview_renderer):
+    r = preview_renderer
+    whole, beam = r._unit_placed(30.2037)
+    part, beam2 = r._unit_placed(30.2037, only=r._exact_path)
+    assert beam == beam2
+    expected = [p for p in whole if r._exact_path(p.image)]
+    assert 0 < len(part) == len(expected) < len(whole)
+    assert all(p.image is q.image and p.shift == q.shift and p.weight == q.weight for p, q in zip(part, expected))

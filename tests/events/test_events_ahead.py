@@ -1,0 +1,121 @@
+"""Render ahead (:mod:`sunsim.events.ahead`): the next frame computed on a second thread gives the
+same events, bit for bit, as computing it when asked — with rejected proposals (whose frames
+rendered ahead are dropped), chunk boundaries and each step policy that can predict its next
+proposal; and the wrapper's own contract (hits, drops, errors, idle)."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+from sunsim.events import EventSimulator, FixedSteps, FrameSteps, MovingSpot, PixelParams, StepPolicy
+from sunsim.events.ahead import AheadIrradiance
+
+
+class _Recorder:
+    """A source that records the times it was asked for and the threads that asked."""
+
+    def __init__(self, fn):
+        self.fn, self.times, self.threads = fn, [], set()
+
+    def __call__(self, t):
+        self.times.append(t)
+        self.threads.add(threading.current_thread().name)
+        return self.fn(t)
+
+
+def _spot():
+    # fast enough that frame proposals are rejected (Δ ln I beyond frame_dlog at the rim)
+    return MovingSpot((32, 64), 10.0, 16.0, 2500.0, 0.0, 7.0, 0.8, 5e5, 1e-2)
+
+
+def _run(policy, ahead: bool, t_end=0.012, chunk=0.005, backend="numba"):
+    p = PixelParams.nominal(64, 32, hot_pixel_fraction=0.0)
+    src = _Recorder(_spot())
+    irr = AheadIrradiance(src) if ahead else src
+    sim = EventSimulator(irr, p, t_end, seed=3, policy=policy, chunk=chunk, backend=backend, static_tolerance=2e-3)
+    with irr if ahead else _nothing():
+        ev = sim.events()
+    return ev, sim, src, irr
+
+
+class _nothing:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return None
+
+
+@pytest.mark.parametrize("policy", [FrameSteps(), FixedSteps(dt=2e-4)], ids=["frames", "fixed"])
+def test_render_ahead_gives_the_same_events(policy):
+    ev0, sim0, src0, _ = _run(policy, ahead=False)
+    ev1, sim1, src1, irr = _run(policy, ahead=True)
+    assert ev0.size > 1000
+    assert np.array_equal(ev0, ev1)
+    assert sim0.stats.steps == sim1.stats.steps and sim0.stats.rejected == sim1.stats.rejected
+    # the same frames, in the same order; each step's first proposal (after the first) came ahead
+    assert src1.times == src0.times
+    assert irr.hits == sim1.stats.steps - 1
+    assert any(name.startswith("sunsim-render-ahead") for name in src1.threads)
+
+
+def test_rejected_proposals_are_retried_on_the_calling_thread():
+    ev0, sim0, src0, _ = _run(FrameSteps(), ahead=False)
+    ev1, sim1, src1, irr = _run(FrameSteps(), ahead=True)
+    st = sim1.stats
+    assert st.rejected > 0  # the test's spot is fast enough to be rejected
+    assert np.array_equal(ev0, ev1)
+    # the first frame, and each retry after a rejection, is computed when asked; nothing is wasted
+    assert irr.calls == len(src1.times) == st.evaluations == 1 + st.steps + st.rejected
+    assert irr.hits == st.steps - 1
+
+
+def test_the_adaptive_policy_is_not_rendered_ahead():
+    """Its next step depends on the pixels' result (ds_fire), so it is not predicted."""
+    ev0, _, _, _ = _run(StepPolicy(), ahead=False, t_end=0.004)
+    ev1, _, src1, irr = _run(StepPolicy(), ahead=True, t_end=0.004)
+    assert np.array_equal(ev0, ev1)
+    assert irr.hits == 0 and not any(name.startswith("sunsim-render-ahead") for name in src1.threads)
+
+
+def test_render_ahead_can_be_switched_off():
+    p = PixelParams.nominal(16, 8)
+    src = _Recorder(lambda t: np.full((8, 16), 10.0 + 1e3 * t, np.float32))
+    with AheadIrradiance(src) as irr:
+        EventSimulator(irr, p, 0.01, policy=FrameSteps(), render_ahead=False).events()
+    assert irr.hits == 0 and src.threads == {threading.current_thread().name}
+
+
+def test_a_prefetched_frame_answers_its_call_once():
+    src = _Recorder(lambda t: np.full((2, 2), t, np.float32))
+    with AheadIrradiance(src) as irr:
+        irr.prefetch(0.5)
+        irr.prefetch(0.5)  # already pending: not computed twice
+        assert irr(0.5)[0, 0] == np.float32(0.5)
+        assert irr.hits == 1 and src.times == [0.5]
+        assert irr(0.5)[0, 0] == np.float32(0.5)  # asked again: computed here
+        assert irr.hits == 1 and src.times == [0.5, 0.5]
+        irr.prefetch(0.7)
+        assert irr(0.6)[0, 0] == np.float32(0.6)  # another time: the pending frame is dropped
+        assert src.times == [0.5, 0.5, 0.7, 0.6] and irr.calls == 4
+        irr.prefetch(0.8)
+        irr.idle()  # waits, keeps the frame
+        assert irr(0.8)[0, 0] == np.float32(0.8) and irr.hits == 2
+    assert irr.busy_s > 0 and irr.wait_s >= 0
+
+
+def test_an_error_reaches_the_call_that_asks_for_the_frame():
+    def source(t):
+        if t > 1.0:
+            raise ValueError(f"no frame at {t}")
+        return np.zeros((2, 2), np.float32)
+
+    with AheadIrradiance(source) as irr:
+        irr.prefetch(2.0)
+        with pytest.raises(ValueError, match="no frame at 2.0"):
+            irr(2.0)
+        irr.prefetch(3.0)  # dropped unasked: its error is dropped with it
+        assert irr(0.5).shape == (2, 2)
