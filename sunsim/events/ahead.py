@@ -1,23 +1,26 @@
-"""Render ahead: the next frame's irradiance computed on a second thread while the pixel model
+"""Render ahead: the next frames' irradiance computed on a second thread while the pixel model
 advances the current one.
 
 The event simulator knows the time of its next proposal before it advances the pixels (for
 :class:`~sunsim.events.simulator.FrameSteps`, :class:`~sunsim.events.simulator.FrameTimes` and
 :class:`~sunsim.events.simulator.FixedSteps` the next step length depends only on the frame just
-checked), so it asks :meth:`AheadIrradiance.prefetch` for that time and then steps the pixels;
-the pixel kernels release the GIL, so the two stages run on two cores. The frames are the same
-calls of the same source at the same times, so the events are identical, bit for bit, to a run
-without it (tests/events/test_events_ahead.py); a proposal that is rejected (then retried shorter)
-only discards the frame rendered ahead.
+checked) and can guess the ones after it (exact while the frame interval caps the steps), so it
+asks :meth:`AheadIrradiance.prefetch` for those times and then steps the pixels; the pixel
+kernels release the GIL, so the two stages run on two cores, and a slow frame (a background
+knot) is absorbed by the fast ones queued behind it. The frames are the same calls of the same
+source at the same times, so the events are identical, bit for bit, to a run without it
+(tests/events/test_events_ahead.py). A wrong guess, or a proposal that is rejected and retried
+shorter, only discards frames computed ahead (cancelled if not started).
 
-The source is called from one thread at a time: the worker while a prefetch is pending, the
-caller otherwise. Anything else that uses the source's state (the pipeline's ghost annotations
-read the same renderer) first waits until the worker is idle (:meth:`AheadIrradiance.idle`).
+The source is called from one thread at a time: the worker while frames are pending, the caller
+otherwise. Anything else that uses the source's state (the pipeline's ghost annotations read the
+same renderer) first waits until the worker is idle (:meth:`AheadIrradiance.idle`).
 """
 
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 
@@ -25,8 +28,8 @@ import numpy as np
 
 
 class AheadIrradiance:
-    """``irradiance(t)`` [W/m²] of ``source``, with :meth:`prefetch` to start the frame of a
-    later call on a worker thread.
+    """``irradiance(t)`` [W/m²] of ``source``, with :meth:`prefetch` to start the frames of the
+    next calls on a worker thread.
 
     ``busy_s`` accumulates the wall time [s] the source ran (on either thread), ``wait_s`` the
     time callers were blocked on it (a frame not prefetched, or one still rendering), ``calls``
@@ -37,7 +40,7 @@ class AheadIrradiance:
     def __init__(self, source: Callable[[float], np.ndarray]):
         self.source = source
         self._pool: ThreadPoolExecutor | None = None
-        self._pending: tuple[float, Future] | None = None
+        self._pending: deque[tuple[float, Future]] = deque()
         self.busy_s = 0.0
         self.wait_s = 0.0
         self.calls = 0
@@ -51,21 +54,27 @@ class AheadIrradiance:
             self.busy_s += time.perf_counter() - t0
             self.calls += 1
 
-    def prefetch(self, t: float) -> None:
-        """Start computing the frame at ``t`` [s] on the worker (a no-op if it is already pending;
-        a pending frame of another time is dropped)."""
-        if self._pending is not None and self._pending[0] == t:
-            return
-        self._drop()
-        if self._pool is None:
+    def prefetch(self, *times: float) -> None:
+        """Compute the frames at ``times`` [s] on the worker, in that order: the calls the caller
+        expects to make next (the first a prediction that holds unless a proposal is rejected, a
+        later one a guess). Frames already pending for the same leading times are kept; other
+        pending frames are dropped (cancelled if not started)."""
+        times = [float(t) for t in times]
+        pend = self._pending
+        keep = 0
+        while keep < len(pend) and keep < len(times) and pend[keep][0] == times[keep]:
+            keep += 1
+        self._drop(keep)
+        if times[keep:] and self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sunsim-render-ahead")
-        self._pending = (float(t), self._pool.submit(self._timed, float(t)))
+        for t in times[keep:]:
+            pend.append((t, self._pool.submit(self._timed, t)))
 
     def idle(self) -> None:
-        """Wait until the worker is not computing (a pending frame stays pending, ready); then the
+        """Wait until the worker is not computing (pending frames stay pending, ready); then the
         caller may use the source's state until the next :meth:`prefetch`."""
-        if self._pending is not None:
-            self._wait(self._pending[1])
+        for _, fut in self._pending:
+            self._wait(fut)
 
     def _wait(self, fut: Future) -> None:
         t0 = time.perf_counter()
@@ -74,19 +83,20 @@ class AheadIrradiance:
         finally:
             self.wait_s += time.perf_counter() - t0
 
-    def _drop(self) -> None:
-        """Wait for a pending frame and discard it. Its error, if any, is discarded with it: the
-        same call made again raises it."""
-        if self._pending is not None:
-            fut = self._pending[1]
-            self._pending = None
-            self._wait(fut)
+    def _drop(self, keep: int = 0) -> None:
+        """Discard the pending frames after the first ``keep``: cancel those not started, wait for
+        one being computed. Their errors, if any, are discarded with them: the same call made
+        again raises them."""
+        pend = self._pending
+        while len(pend) > keep:
+            _, fut = pend.pop()
+            if not fut.cancel():
+                self._wait(fut)
 
     def __call__(self, t: float) -> np.ndarray:
         t0 = time.perf_counter()
-        if self._pending is not None and self._pending[0] == t:
-            _, fut = self._pending
-            self._pending = None
+        if self._pending and self._pending[0][0] == t:
+            _, fut = self._pending.popleft()
             try:
                 out = fut.result()
             finally:
@@ -101,7 +111,7 @@ class AheadIrradiance:
             self.wait_s += time.perf_counter() - t1
 
     def close(self) -> None:
-        """Wait for a pending frame, drop it and stop the worker thread."""
+        """Drop the pending frames (waiting for one being computed) and stop the worker thread."""
         self._drop()
         if self._pool is not None:
             self._pool.shutdown(wait=True)

@@ -66,6 +66,13 @@ from sunsim.events.model import PixelArray
 from sunsim.events.readout import ReadoutLimiter
 from sunsim.events.stream.hot_pixels import HotPixelFilterConfig, OnlineHotPixelFilter
 
+AHEAD = 4
+"""Frames asked ahead of the pixel model (``render_ahead``): the next proposal and guesses of the
+ones after it, so that a slow frame (a background knot) is absorbed by fast ones. Measured on 1 s
+of scene 1 at 1280×720 (2 cores): 1 frame ahead 15.1 s, 2 13.7 s, 3 13.2 s, 4 12.4 s (serial
+16.8 s); keyframes (~0.4 s each, 4 per second) still stall it, and rendering them on a third
+thread was slower (15.3 s: the threads then compete for the cores and the memory)."""
+
 Irradiance = Callable[[float], np.ndarray]
 """irradiance(t [s]) → float32 (H, W) sensor-plane irradiance [W/m²]."""
 
@@ -204,10 +211,10 @@ class EventSimulator:
     record_steps:
         Keep every step length in ``stats.step_lengths`` [s].
     render_ahead:
-        If ``irradiance`` has a ``prefetch(t)`` method (:class:`~sunsim.events.ahead.AheadIrradiance`),
-        ask it for the next proposal's frame before advancing the pixels, so that the two run
-        concurrently (frame and fixed-step policies, whose next proposal is known then; the
-        events are the same).
+        If ``irradiance`` has a ``prefetch(*t)`` method (:class:`~sunsim.events.ahead.AheadIrradiance`),
+        ask it for the next proposals' frames (:data:`AHEAD`) before advancing the pixels, so that
+        the two run concurrently (frame and fixed-step policies, whose next proposal is known
+        then; the events are the same).
     """
 
     def __init__(
@@ -270,7 +277,7 @@ class EventSimulator:
             while t < t_chunk_end - 1e-12:
                 t1, e1, dlog = self._propose(t, dt, t_chunk_end)
                 if self._prefetch is not None and t1 < self.t_end:
-                    self._prefetch(self._next_proposal(t, t1, dlog, t_chunk_end, c))
+                    self._prefetch(*self._next_proposals(t, t1, dlog, t_chunk_end, c))
                 ev, s = arr.step(e1, t1, checked=True)
                 st.steps += 1
                 st.pixel_events += len(ev)
@@ -309,11 +316,23 @@ class EventSimulator:
             t1 = t_limit
         return t1
 
-    def _next_proposal(self, t: float, t1: float, dlog: float, t_chunk_end: float, c: int) -> float:
-        """The end of the first proposal after the step [t, t1] of chunk ``c`` (frame and fixed-step
-        policies: it depends only on the step and its checked change ``dlog``)."""
-        limit = t_chunk_end if t1 < t_chunk_end - 1e-12 else min(self.t_end, self.t_start + (c + 2) * self.chunk)
-        return self._step_end(t1, self._next_dt(t1 - t, dlog, 0.0, 0), limit)
+    def _next_proposals(self, t: float, t1: float, dlog: float, t_chunk_end: float, c: int) -> list[float]:
+        """Ends of the next :data:`AHEAD` first proposals after the step [t, t1] of chunk ``c``
+        (frame and fixed-step policies): the first depends only on the step and its checked change
+        ``dlog`` and holds unless it is rejected; later ones assume each next frame changes by
+        the same ``dlog`` (exact while the frame interval caps the steps, as when the sun moves)."""
+        out: list[float] = []
+        step, prev, cc, end = t1 - t, t1, c, t_chunk_end
+        for _ in range(AHEAD):
+            if prev >= self.t_end:
+                break
+            if not prev < end - 1e-12:  # the next step starts the next chunk
+                cc += 1
+                end = min(self.t_end, self.t_start + (cc + 1) * self.chunk)
+            nxt = self._step_end(prev, self._next_dt(step, dlog, 0.0, 0), end)
+            out.append(nxt)
+            step, prev = nxt - prev, nxt
+        return out
 
     def _propose(self, t: float, dt: float, t_limit: float) -> tuple[float, np.ndarray, float]:
         """Choose and check the next step end: (t1, irradiance at t1, max |Δ ln I|)."""

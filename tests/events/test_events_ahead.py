@@ -56,10 +56,19 @@ def test_render_ahead_gives_the_same_events(policy):
     assert ev0.size > 1000
     assert np.array_equal(ev0, ev1)
     assert sim0.stats.steps == sim1.stats.steps and sim0.stats.rejected == sim1.stats.rejected
-    # the same frames, in the same order; each step's first proposal (after the first) came ahead
-    assert src1.times == src0.times
-    assert irr.hits == sim1.stats.steps - 1
+    # the serial run's frames, in the same order, among those computed ahead (guesses of the
+    # frame after next may be wrong and are dropped); each step's first proposal (after the
+    # first) came ahead
+    assert _subsequence(src0.times, src1.times)
+    assert irr.hits == sim1.stats.steps - 1 and irr.calls == len(src1.times)
+    if isinstance(policy, FixedSteps):  # fixed steps: the guesses are right
+        assert src1.times == src0.times
     assert any(name.startswith("sunsim-render-ahead") for name in src1.threads)
+
+
+def _subsequence(short, long) -> bool:
+    it = iter(long)
+    return all(any(x == y for y in it) for x in short)
 
 
 def test_rejected_proposals_are_retried_on_the_calling_thread():
@@ -68,9 +77,24 @@ def test_rejected_proposals_are_retried_on_the_calling_thread():
     st = sim1.stats
     assert st.rejected > 0  # the test's spot is fast enough to be rejected
     assert np.array_equal(ev0, ev1)
-    # the first frame, and each retry after a rejection, is computed when asked; nothing is wasted
-    assert irr.calls == len(src1.times) == st.evaluations == 1 + st.steps + st.rejected
+    # the first frame and each retry after a rejection are computed when asked; frames computed
+    # ahead on a wrong guess are the only extra calls
+    assert st.evaluations == 1 + st.steps + st.rejected == len(src0.times)
     assert irr.hits == st.steps - 1
+    assert len(src0.times) <= irr.calls <= len(src0.times) + st.steps
+
+
+def test_a_steadily_moving_input_is_guessed_two_frames_ahead():
+    """While the frame interval caps the steps (the sun moving), the frame after next is known
+    too: nothing is computed in vain."""
+    slow = MovingSpot((32, 64), 10.0, 16.0, 100.0, 0.0, 7.0, 3.0, 5e5, 1e-2)
+    p = PixelParams.nominal(64, 32, hot_pixel_fraction=0.0)
+    src = _Recorder(slow)
+    with AheadIrradiance(src) as irr:
+        sim = EventSimulator(irr, p, 0.03, seed=3, policy=FrameSteps(), chunk=0.01, static_tolerance=2e-3)
+        sim.events()
+    assert sim.stats.rejected == 0 and sim.stats.steps > 25
+    assert irr.calls == sim.stats.evaluations and irr.hits == sim.stats.steps - 1
 
 
 def test_the_adaptive_policy_is_not_rendered_ahead():
@@ -99,11 +123,16 @@ def test_a_prefetched_frame_answers_its_call_once():
         assert irr(0.5)[0, 0] == np.float32(0.5)  # asked again: computed here
         assert irr.hits == 1 and src.times == [0.5, 0.5]
         irr.prefetch(0.7)
+        irr.idle()  # computed (not just cancelled) before it is dropped
         assert irr(0.6)[0, 0] == np.float32(0.6)  # another time: the pending frame is dropped
         assert src.times == [0.5, 0.5, 0.7, 0.6] and irr.calls == 4
         irr.prefetch(0.8)
         irr.idle()  # waits, keeps the frame
         assert irr(0.8)[0, 0] == np.float32(0.8) and irr.hits == 2
+        irr.prefetch(0.9, 1.0)
+        irr.prefetch(0.9, 1.1)  # 0.9 is kept, the guess 1.0 replaced
+        assert irr(0.9)[0, 0] == np.float32(0.9) and irr(1.1)[0, 0] == np.float32(1.1) and irr.hits == 4
+        assert 0.9 in src.times and 1.1 in src.times and src.times.count(0.9) == 1
     assert irr.busy_s > 0 and irr.wait_s >= 0
 
 
