@@ -11,12 +11,15 @@ memory pass, one pixel evaluation, the HDF5 write; ``benchmarks/floors.py``).
 ``--compare`` runs a baseline and the chosen settings alternately: ``--baseline exact`` (the
 default) is the exact pipeline of sunsim 0.1 (global adaptive steps, ``--static-tolerance 0
 --background-interval 0``), ``--baseline adaptive`` the global adaptive steps with the default
-tolerances; the chosen run uses frames with per-pixel substeps (``FrameSteps``). Runs alternate (``--repeat`` rounds, interleaved, so both see the same machine load) and
+tolerances, ``--baseline serial`` the default settings without rendering ahead (one thread
+renders and steps in turn: the events must be identical); the chosen run uses frames with
+per-pixel substeps (``FrameSteps``). Runs alternate (``--repeat`` rounds, interleaved, so both see the same machine load) and
 also reports how far the event streams differ (counts, and per-pixel event-count differences).
 
     .venv/bin/python benchmarks/pipeline.py                         # 0.1 s at 1280x720
     .venv/bin/python benchmarks/pipeline.py --compare --duration 0.05
     .venv/bin/python benchmarks/pipeline.py --compare --baseline adaptive --scale 0.25 --duration 0.5
+    .venv/bin/python benchmarks/pipeline.py --compare --baseline serial --start 3 --duration 1
     .venv/bin/python benchmarks/pipeline.py --scale 0.25 --duration 1
 
 Ctrl-C stops early and reports the runs that completed (and how far the current one got).
@@ -159,15 +162,15 @@ def main(argv=None) -> int:
     ap.add_argument("--compare", action="store_true", help="also run the exact settings, interleaved")
     ap.add_argument("--repeat", type=int, default=1, help="rounds (with --compare: pairs)")
     ap.add_argument("--frame-dlog", type=float, default=1.0, help="FrameSteps.frame_dlog [ln] of the chosen run")
-    ap.add_argument("--baseline", choices=("exact", "adaptive"), default="exact", help="the --compare baseline")
+    ap.add_argument("--baseline", choices=("exact", "adaptive", "serial"), default="exact", help="the --compare baseline")
     ap.add_argument("--json", type=Path, help="write the results as JSON")
     args = ap.parse_args(argv)
     console = Console(stderr=True)
     scene = sunsim.load_scene(args.scene)
     new = {k: v for k, v in (("static_tolerance", args.static_tolerance),
                              ("background_interval", args.background_interval)) if v is not None}
-    base = ({"static_tolerance": 0.0, "background_interval": 0.0, "policy": "adaptive"} if args.baseline == "exact"
-            else {"policy": "adaptive"})
+    base = {"exact": {"static_tolerance": 0.0, "background_interval": 0.0, "policy": "adaptive"},
+            "adaptive": {"policy": "adaptive"}, "serial": {"render_ahead": False}}[args.baseline]
     runs = [(args.baseline, base)] if args.compare else []
     runs.append(("default" if not new else "chosen", new))
     results: list[dict] = []

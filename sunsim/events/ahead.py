@@ -26,6 +26,14 @@ from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 
+from sunsim.core.errors import SunsimError
+
+
+AHEAD_HELD = 6
+"""The last frames computed, checked against a new one for shared memory: the one in the
+caller's hands and those queued (the simulator asks :data:`sunsim.events.simulator.AHEAD` = 4
+ahead), plus one."""
+
 
 class AheadIrradiance:
     """``irradiance(t)`` [W/m²] of ``source``, with :meth:`prefetch` to start the frames of the
@@ -33,7 +41,9 @@ class AheadIrradiance:
 
     ``busy_s`` accumulates the wall time [s] the source ran (on either thread), ``wait_s`` the
     time callers were blocked on it (a frame not prefetched, or one still rendering), ``calls``
-    the frames computed and ``hits`` the calls a prefetch answered. Use as a context manager, or
+    the frames computed and ``hits`` the calls a prefetch answered. The source must return a new
+    array for each frame (one it does not write again): a frame sharing memory with an earlier
+    one still in use raises :class:`~sunsim.core.errors.SunsimError`. Use as a context manager, or
     call :meth:`close`, to stop the worker.
     """
 
@@ -45,11 +55,21 @@ class AheadIrradiance:
         self.wait_s = 0.0
         self.calls = 0
         self.hits = 0
+        self._alive: deque[np.ndarray] = deque(maxlen=AHEAD_HELD)
 
     def _timed(self, t: float) -> np.ndarray:
         t0 = time.perf_counter()
         try:
-            return self.source(t)
+            out = np.asarray(self.source(t))
+            # frames computed ahead are alive together: a source that writes its next frame into
+            # the memory of an earlier one (a reused output buffer) has already overwritten a
+            # frame the caller may still use, so it is refused
+            if any(np.may_share_memory(out, held) for held in self._alive):
+                raise SunsimError(f"the irradiance source returned, for t = {t} s, the memory of an earlier frame (a "
+                                  "reused output buffer); rendering ahead needs a new array per frame: return a copy, "
+                                  "or run without it (RunOptions(render_ahead=False))")
+            self._alive.append(out)
+            return out
         finally:
             self.busy_s += time.perf_counter() - t0
             self.calls += 1

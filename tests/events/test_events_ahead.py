@@ -12,6 +12,7 @@ import pytest
 
 from sunsim.events import EventSimulator, FixedSteps, FrameSteps, MovingSpot, PixelParams, StepPolicy
 from sunsim.events.ahead import AheadIrradiance
+from sunsim.events.simulator import AHEAD
 
 
 class _Recorder:
@@ -81,7 +82,7 @@ def test_rejected_proposals_are_retried_on_the_calling_thread():
     # ahead on a wrong guess are the only extra calls
     assert st.evaluations == 1 + st.steps + st.rejected == len(src0.times)
     assert irr.hits == st.steps - 1
-    assert len(src0.times) <= irr.calls <= len(src0.times) + st.steps
+    assert len(src0.times) <= irr.calls <= len(src0.times) + (AHEAD - 1) * st.steps
 
 
 def test_a_steadily_moving_input_is_guessed_two_frames_ahead():
@@ -148,3 +149,25 @@ def test_an_error_reaches_the_call_that_asks_for_the_frame():
             irr(2.0)
         irr.prefetch(3.0)  # dropped unasked: its error is dropped with it
         assert irr(0.5).shape == (2, 2)
+
+
+def test_a_source_reusing_its_output_buffer_is_refused():
+    """Frames computed ahead are alive together: a source writing each frame into one buffer
+    would overwrite frames in use, so it is refused with a clear error (serial runs take it)."""
+    from sunsim.core.errors import SunsimError
+
+    spot = _spot()
+    buf = np.empty((32, 64), np.float32)
+
+    def reusing(t):
+        buf[...] = spot(t)
+        return buf
+
+    p = PixelParams.nominal(64, 32, hot_pixel_fraction=0.0)
+    kw = dict(seed=3, policy=FrameSteps(), chunk=0.005, static_tolerance=2e-3)
+    ref = EventSimulator(spot, p, 0.012, **kw).events()
+    assert ref.size > 1000 and np.array_equal(EventSimulator(reusing, p, 0.012, **kw).events(), ref)
+    with AheadIrradiance(reusing) as irr, pytest.raises(SunsimError, match="reused output buffer"):
+        EventSimulator(irr, p, 0.012, **kw).events()
+    with AheadIrradiance(spot) as fresh:  # a new array per frame
+        assert np.array_equal(EventSimulator(fresh, p, 0.012, **kw).events(), ref)
