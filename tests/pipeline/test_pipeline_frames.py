@@ -51,7 +51,10 @@ def rendered(tmp_path_factory):
     rejected proposals) written as
     ``simulate`` writes it, with the frames its event stage evaluated at the accepted times."""
     scene = sunsim.load_scene(scene_path(1).parent / "alternatives" / "h0-sun-e-01.toml")  # the single sweep: the Sun enters
-    r = run(scene, start=25.6, duration=0.06, resolution_scale=0.125, options=RunOptions(annotate_ghosts=False))
+    # rendered in turn: the recorder infers the accepted frames from the order of the calls, which
+    # frames guessed ahead would break (the events are the same either way)
+    r = run(scene, start=25.6, duration=0.06, resolution_scale=0.125,
+            options=RunOptions(annotate_ghosts=False, render_ahead=False))
     rec = _Recorder(r.source.irradiance)
     r.source = replace(r.source, irradiance=rec)
     path = tmp_path_factory.mktemp("rendered") / "simulate.h5"
