@@ -145,10 +145,12 @@ def _safe(lf, l_in, hp, ref, rel, con, coff, tau, inv_tau_hp, sat, t1):
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, prm, width, height,
                  changed, seg_next, seg_safe, ox, oy, ot, op, n, seg_start, stats, sub_dlog, sub_dt,
-                 e_lo, e_hi, e_prev, defer_dlog):
-    """Advance every segment that needs it from t0 to t1; resumable: returns (n, segment, err).
+                 e_lo, e_hi, e_prev, defer_dlog, seg_stop):
+    """Advance every segment in [``seg_start``, ``seg_stop``) that needs it from t0 to t1;
+    resumable: returns (n, segment, err). Calls on disjoint segment ranges touch disjoint state
+    (every array is indexed by the segment's own pixels), so they may run on two threads.
 
-    ``segment == n_segments`` when the step is complete; otherwise fewer than
+    ``segment == seg_stop`` when the range is complete; otherwise fewer than
     ``SEG · PIXEL_MAX`` slots are left in the output buffers, which the caller empties before
     calling again from ``segment``. ``stats`` (float64[5]) accumulates signal events, noise
     events, ds_fire, pixels updated and substeps taken. In a flagged segment a pixel takes the new input only if
@@ -205,7 +207,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     safe_seg_i = seg_safe.view(np.int64)
     band = defer_dlog > 0.0 and tol > 0.0  # deferral bands (a static tolerance is on)
     ramp_prev = defer_dlog > 0.0  # ramps start at the previous frame (deferred inputs were not held)
-    for sg in range(seg_start, height * nsx):
+    for sg in range(seg_start, seg_stop):
         full = changed[sg]
         if not full and seg_next[sg] > t1:
             continue
@@ -477,7 +479,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
             m_safe = v if v < m_safe else m_safe
         next_i[sg] = m_due
         safe_seg_i[sg] = m_safe
-    return n, height * nsx, 0
+    return n, seg_stop, 0
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")

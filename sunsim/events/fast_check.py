@@ -142,17 +142,18 @@ def _segment_ratio_band(e1, e_lo, e_hi, e_prev, esat, edark, i0, i1):
 
 
 @nb.njit(cache=True, nogil=True, fastmath=True)
-def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, height, changed, ratio):
+def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, y_lo, y_hi, changed, ratio):
     """Flag segments where some clipped input leaves its pixel's deferral band [e_lo, e_hi]
     (a branch-free count per segment, vectorised over full segments; the bands hold saturation:
     a saturated pixel's starts at E_sat, an unsaturated one's ends below it, so entering or
     leaving saturation leaves the band, and the held input is not needed); ``ratio[0]`` receives the largest |Δc|/(min(c) + E_dark) of those pixels from the
-    previous frame, computed in flagged segments while in cache."""
+    previous frame, computed in flagged segments while in cache. Rows [``y_lo``, ``y_hi``) only
+    (two calls on disjoint rows may run on two threads)."""
     nsx = (width + SEG - 1) // SEG
     full = width // SEG
     one = np.float32(1.0)
     zero = np.float32(0.0)
-    for y in range(height):
+    for y in range(y_lo, y_hi):
         row = y * width
         for sx in range(nsx):
             b = row + sx * SEG
@@ -176,7 +177,8 @@ def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, height, changed, rati
                                                              min(b + SEG, row + width)))
 
 
-def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=None, e_hi=None, e_prev=None):
+def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=None, e_hi=None, e_prev=None,
+                   helper=None):
     """Flag changed segments (bool, in place) and return the largest relative input change.
 
     ``tol == 0``: exact (any bit of the clipped float32 input differs); otherwise a pixel counts
@@ -184,7 +186,8 @@ def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=No
     per-pixel deferral bands ``e_lo``/``e_hi`` [W/m²] (see :func:`sunsim.events.fast.process_step`),
     when it leaves its band. The ratio |Δc|/(min(c) + E_dark) is evaluated over the changed pixels
     (with bands: from the previous frame ``e_prev``, where their ramps start — the change a
-    step's ramp must follow).
+    step's ramp must follow). With bands, a ``helper`` executor checks the lower half of the rows
+    on its thread meanwhile (the same flags and ratio).
     Raises ValueError for NaN or negative irradiance (checked in the exact pass only).
     """
     ratio = np.zeros(1, np.float32)
@@ -192,7 +195,17 @@ def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=No
         if _flag_exact(e1, e_held, np.float32(esat).view(np.uint32), esat, edark, width, height, changed, ratio) and _bad_input(e1):
             raise ValueError("irradiance must be >= 0 and not NaN")
     elif e_lo is not None:
-        _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, height, changed, ratio)
+        if helper is None:
+            _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, 0, height, changed, ratio)
+        else:
+            mid = height // 2
+            lower = np.zeros(1, np.float32)
+            fut = helper.submit(_flag_band, e1, e_lo, e_hi, e_prev, esat, edark, width, mid, height, changed, lower)
+            try:
+                _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, 0, mid, changed, ratio)
+            finally:
+                fut.result()
+            ratio[0] = max(ratio[0], lower[0])
     else:
         _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio)
     return float(ratio[0])

@@ -35,6 +35,11 @@ from sunsim.events.pixel import (
 from sunsim.events.reference import StepStats, max_relative_change, reference_step
 
 
+SPLIT_MIN_SEGMENTS = 64
+"""With ``threads=2`` a step is split in two only when at least this many segments are visited
+(below, handing half to the second thread costs more than it saves)."""
+
+
 def numba_available() -> bool:
     """True if the numba fast path can be used."""
     try:
@@ -79,13 +84,23 @@ class PixelArray:
         Fast path with a static tolerance only: per-pixel deferral bands at most ``defer_dlog``
         [ln] wide on each side, inside which a pixel provably cannot fire and is left alone
         (0 = off; see :func:`sunsim.events.fast.process_step`).
+    threads:
+        Fast path only: 2 splits each step's change check (top and bottom halves of the rows) and
+        pixel updates (two runs of segments with equal numbers to visit) between the calling
+        thread and a second one; the kernels release the GIL and the halves touch disjoint
+        pixels, and the event buffers are joined in segment order, so the events are identical to
+        one thread's (tests/events/test_events_threads.py). :meth:`close` stops the thread.
     """
 
     def __init__(self, params: PixelParams, seed: int = 0, backend: str = "auto", static_tolerance: float = 0.0,
-                 sub_dlog: float = math.inf, sub_dt: float = math.inf, defer_dlog: float = 0.0):
+                 sub_dlog: float = math.inf, sub_dt: float = math.inf, defer_dlog: float = 0.0, threads: int = 1):
         self.params = params
+        if not (isinstance(threads, int) and not isinstance(threads, bool) and threads in (1, 2)):
+            raise ValueError(f"threads must be 1 or 2, got {threads!r}")
+        self._helper = None
         self.seed = int(seed)
         self.backend = _choose(backend)
+        self.threads = threads if self.backend == "numba" else 1
         self.static_tolerance = float(static_tolerance)
         if not (sub_dlog > 0 and sub_dt > 0):
             raise ValueError("sub_dlog and sub_dt must be > 0 (inf = no substeps)")
@@ -140,7 +155,8 @@ class PixelArray:
         bands = self._bands_on()
         mr = check_segments(e1, st.e_held, self._esat32, self._edark32, np.float32(self.static_tolerance),
                             p.width, p.height, self._changed, self._e_lo if bands else None,
-                            self._e_hi if bands else None, self._e_prev if bands else None)
+                            self._e_hi if bands else None, self._e_prev if bands else None,
+                            helper=self._helper_pool() if self.threads > 1 else None)
         self._checked = True
         return float(mr)
 
@@ -224,10 +240,8 @@ class PixelArray:
                                     noise_table(p)])  # the noise-rate table follows the scalars (fast.P_TAB)
         self._tau_hp = k.tau_hp
         cap = 4 * fast.SEG * fast.PIXEL_MAX
-        self._ox = np.empty(cap, np.uint16)
-        self._oy = np.empty(cap, np.uint16)
-        self._ot = np.empty(cap, np.int64)
-        self._op = np.empty(cap, np.int8)
+        self._bufs = [(np.empty(cap, np.uint16), np.empty(cap, np.uint16), np.empty(cap, np.int64), np.empty(cap, np.int8))
+                      for _ in range(self.threads)]
 
     def _bands_on(self) -> bool:
         return self.defer_dlog > 0 and self.static_tolerance > 0
@@ -239,46 +253,89 @@ class PixelArray:
         return e
 
     def _fast_step(self, e1_w_m2: np.ndarray, t1: float, checked: bool) -> tuple[np.ndarray, StepStats]:
-        from sunsim.events.fast import PIXEL_MAX, pack_sorted, process_step
+        from sunsim.events.fast import pack_sorted
 
-        st, p, c = self.state, self.params, self.consts
+        st = self.state
         e1 = self._flat(e1_w_m2)
         if not (checked and self._checked):
             self.check(e1)
-        stats = np.zeros(5)
-        em1h = math.expm1(-(float(t1) - st.t) / self._tau_hp)  # the reference's expression
-        parts = []
-        seg = 0
+        t1 = float(t1)
         n_seg = self._changed.size
-        while True:
-            n, seg, err = process_step(
-                e1, st.t, float(t1), em1h, np.float32(self.static_tolerance), self._edark32,
-                st.record, st.e_held, st.t_due, st.t_safe, c.key,
-                self._prm, p.width, p.height, self._changed, self._seg_next, self._seg_safe,
-                self._ox, self._oy, self._ot, self._op, 0, seg, stats, self.sub_dlog, self.sub_dt,
-                self._e_lo, self._e_hi, self._e_prev, self.defer_dlog)
-            if err:
-                raise RuntimeError(f"a pixel emitted more than {PIXEL_MAX} events in one step; use a shorter maximum step")
-            if n:
-                part = np.empty(n, dtype=EVENT_DTYPE)
-                pack_sorted(self._ox, self._oy, self._ot, self._op, n, part)
-                parts.append(part)
-            if seg >= n_seg:
-                break
-        st.t = float(t1)
+        ranges = [(0, n_seg)]
+        if self.threads > 1:
+            # two halves of equal work (the segments that will be visited) on two threads; the
+            # halves touch disjoint pixels, and their buffers joined in segment order are the
+            # one-thread buffer, so the events are the same
+            work = np.cumsum(self._changed | (self._seg_next <= t1))
+            if work[-1] >= SPLIT_MIN_SEGMENTS:
+                mid = int(np.searchsorted(work, work[-1] // 2)) + 1
+                ranges = [(0, mid), (mid, n_seg)]
+        if len(ranges) == 1:
+            raw, stats = self._run_range(0, n_seg, t1, e1, self._bufs[0])
+            parts = [raw]
+        else:
+            fut = self._helper_pool().submit(self._run_range, ranges[1][0], ranges[1][1], t1, e1, self._bufs[1])
+            try:
+                raw_a, stats = self._run_range(ranges[0][0], ranges[0][1], t1, e1, self._bufs[0])
+            finally:
+                raw_b, stats_b = fut.result()
+            stats[:2] += stats_b[:2]
+            stats[2] = max(stats[2], stats_b[2])
+            stats[3:] += stats_b[3:]
+            parts = [raw_a, raw_b]
+        st.t = t1
         self.substeps += int(stats[4])
         self._checked = False
         if self.defer_dlog > 0:
             np.copyto(self._e_prev, e1)  # the ramps of the next step start at this frame
-        if len(parts) == 1:
-            events = parts[0]
-        elif parts:  # rare: the buffer was emptied mid-step; merge the sorted parts
-            events = np.concatenate(parts)
-            events = events[np.lexsort((events["y"].astype(np.int64) * 65536 + events["x"], events["t"]))]
-        else:
-            events = np.zeros(0, dtype=EVENT_DTYPE)
+        cols = [np.concatenate([p[k] for p in parts]) for k in range(4)] if len(parts) > 1 else parts[0]
+        n = cols[0].size
+        events = np.empty(n, dtype=EVENT_DTYPE)
+        if n:
+            pack_sorted(*cols, n, events)
         out = StepStats(int(stats[0]), int(stats[1]), float(stats[2]), float(self._seg_safe.min()), int(stats[3]))
         return events, out
+
+    def _helper_pool(self):
+        """The second thread of ``threads=2`` (started on first use)."""
+        if self._helper is None:
+            from concurrent.futures import ThreadPoolExecutor
+
+            self._helper = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sunsim-pixels")
+        return self._helper
+
+    def close(self) -> None:
+        """Stop the second thread of ``threads=2`` (a later step starts it again)."""
+        if self._helper is not None:
+            self._helper.shutdown(wait=True)
+            self._helper = None
+
+    def _run_range(self, seg_lo: int, seg_hi: int, t1: float, e1: np.ndarray, bufs) -> tuple[list, np.ndarray]:
+        """Advance segments [seg_lo, seg_hi) to ``t1``: the raw event columns (x, y, t, p) in
+        buffer order (segment order) and the kernel's statistics."""
+        from sunsim.events.fast import PIXEL_MAX, process_step
+
+        st, p, c = self.state, self.params, self.consts
+        ox, oy, ot, op = bufs
+        stats = np.zeros(5)
+        em1h = math.expm1(-(t1 - st.t) / self._tau_hp)  # the reference's expression
+        chunks = []
+        seg = seg_lo
+        while True:
+            n, seg, err = process_step(
+                e1, st.t, t1, em1h, np.float32(self.static_tolerance), self._edark32,
+                st.record, st.e_held, st.t_due, st.t_safe, c.key,
+                self._prm, p.width, p.height, self._changed, self._seg_next, self._seg_safe,
+                ox, oy, ot, op, 0, seg, stats, self.sub_dlog, self.sub_dt,
+                self._e_lo, self._e_hi, self._e_prev, self.defer_dlog, seg_hi)
+            if err:
+                raise RuntimeError(f"a pixel emitted more than {PIXEL_MAX} events in one step; use a shorter maximum step")
+            if n or not chunks:
+                chunks.append([ox[:n].copy(), oy[:n].copy(), ot[:n].copy(), op[:n].copy()])
+            if seg >= seg_hi:
+                break
+        cols = chunks[0] if len(chunks) == 1 else [np.concatenate([ch[k] for ch in chunks]) for k in range(4)]
+        return cols, stats
 
     def _require(self) -> PixelState:
         if self.state is None:

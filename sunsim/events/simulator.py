@@ -215,6 +215,9 @@ class EventSimulator:
         ask it for the next proposals' frames (:data:`AHEAD`) before advancing the pixels, so that
         the two run concurrently (frame and fixed-step policies, whose next proposal is known
         then; the events are the same).
+    pixel_threads:
+        1, or 2 to split the fast path's change check and pixel updates over two threads
+        (:class:`~sunsim.events.model.PixelArray` ``threads``; the events are the same).
     """
 
     def __init__(
@@ -233,6 +236,7 @@ class EventSimulator:
         static_tolerance: float = 0.0,
         record_steps: bool = False,
         render_ahead: bool = True,
+        pixel_threads: int = 1,
     ):
         if not (0 <= t_start < t_end):
             raise ValueError(f"need 0 <= t_start < t_end, got {t_start}, {t_end}")
@@ -244,7 +248,8 @@ class EventSimulator:
         self.static_tolerance = float(static_tolerance)
         sub = (dict(sub_dlog=policy.max_dlog, sub_dt=policy.timing_tolerance, defer_dlog=policy.defer_dlog)
                if isinstance(policy, FrameSteps) else {})
-        self.pixels = PixelArray(params, seed=seed, backend=backend, static_tolerance=static_tolerance, **sub)
+        self.pixels = PixelArray(params, seed=seed, backend=backend, static_tolerance=static_tolerance,
+                                 threads=pixel_threads, **sub)
         self.readout = ReadoutLimiter(params.max_event_rate, params.readout_policy, params.drop_window) if readout else None
         cfg = HotPixelFilterConfig() if hot_pixel_filter is True else (hot_pixel_filter or None)
         self.hot_filter = OnlineHotPixelFilter(params.width, params.height, cfg) if cfg else None
@@ -266,11 +271,18 @@ class EventSimulator:
     # -------------------------------------------------------------------------------------
     def run(self) -> Iterator[np.ndarray]:
         """Simulate; yield one time-sorted EVENT_DTYPE array per chunk (possibly empty)."""
-        pol, arr, st = self.policy, self.pixels, self.stats
+        pol, arr = self.policy, self.pixels
         arr.reset(self._frame(self.t_start), self.t_start)
         t = self.t_start
         dt = pol.dt if isinstance(pol, FixedSteps) else pol.dt_first
         n_chunks = self.n_chunks
+        try:
+            yield from self._chunks(t, dt, n_chunks)
+        finally:
+            arr.close()  # the fast path's second thread, if any (a later run starts it again)
+
+    def _chunks(self, t: float, dt: float, n_chunks: int) -> Iterator[np.ndarray]:
+        pol, arr, st = self.policy, self.pixels, self.stats
         for c in range(n_chunks):
             t_chunk_end = min(self.t_end, self.t_start + (c + 1) * self.chunk)
             parts = []

@@ -36,4 +36,5 @@ def event_simulator(irradiance: Irradiance, params: PixelParams, t_start: float,
     chosen = policy if policy is not None else (options.policy if options.policy is not None else FrameSteps())
     return EventSimulator(irradiance, params, t_end, t_start=t_start, seed=seed, policy=chosen,
                           chunk=options.chunk, hot_pixel_filter=options.hot_pixel_filter, backend=options.backend,
-                          static_tolerance=tol, render_ahead=options.render_ahead)
+                          static_tolerance=tol, render_ahead=options.render_ahead,
+                          pixel_threads=options.pixel_threads)

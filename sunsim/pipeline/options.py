@@ -74,9 +74,13 @@ class RunOptions:
     metadata: Mapping[str, Any] = field(default_factory=dict)
     """Merged into the file's metadata (JSON-able values)."""
     render_ahead: bool = True
-    """Render the next frame on a second thread while the pixel model advances the current one
+    """Render the next frames on a second thread while the pixel model advances the current one
     (:mod:`sunsim.events.ahead`). The events are the same either way, so this is not part of
     :meth:`describe` (nor of a run's fingerprint)."""
+    pixel_threads: int = 2
+    """Threads of the pixel model's fast path (1 or 2: the change check and the pixel updates
+    split in two halves of the sensor; :class:`~sunsim.events.model.PixelArray`). The events
+    are the same either way (not part of :meth:`describe`)."""
 
     def __post_init__(self) -> None:
         for name in ("source_params", "pixel_overrides", "metadata"):
@@ -87,6 +91,8 @@ class RunOptions:
             raise SunsimError(f"background_interval must be >= 0 s, got {self.background_interval}")
         if not self.chunk > 0:
             raise SunsimError(f"chunk must be > 0 s, got {self.chunk}")
+        if self.pixel_threads not in (1, 2) or isinstance(self.pixel_threads, bool):
+            raise SunsimError(f"pixel_threads must be 1 or 2, got {self.pixel_threads!r}")
         if self.backend not in ("auto", "numba", "numpy"):
             raise SunsimError(f"backend must be auto, numba or numpy, got {self.backend!r}")
 
@@ -111,7 +117,7 @@ class RunOptions:
         return out
 
 
-_NOT_DESCRIBED = frozenset({"render_ahead"})
+_NOT_DESCRIBED = frozenset({"render_ahead", "pixel_threads"})
 """:class:`RunOptions` fields that change how fast a run computes, never its events."""
 
 
