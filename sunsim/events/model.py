@@ -36,8 +36,11 @@ from sunsim.events.reference import StepStats, max_relative_change, reference_st
 
 
 SPLIT_MIN_SEGMENTS = 64
-"""With ``threads=2`` a step is split in two only when at least this many segments are visited
-(below, handing half to the second thread costs more than it saves)."""
+"""With ``threads=2`` a step's updates are split in two only when at least this many segments
+are visited (below, handing half to the second thread costs more than it saves)."""
+SPLIT_MIN_PIXELS = 1 << 18
+"""... and its change check only on sensors of at least this many pixels (a 1280×720 check takes
+~1 ms; a 320×180 preview's, ~60 µs, less than the hand-over)."""
 
 
 def numba_available() -> bool:
@@ -156,7 +159,7 @@ class PixelArray:
         mr = check_segments(e1, st.e_held, self._esat32, self._edark32, np.float32(self.static_tolerance),
                             p.width, p.height, self._changed, self._e_lo if bands else None,
                             self._e_hi if bands else None, self._e_prev if bands else None,
-                            helper=self._helper_pool() if self.threads > 1 else None)
+                            helper=self._helper_pool() if self.threads > 1 and p.n_pixels >= SPLIT_MIN_PIXELS else None)
         self._checked = True
         return float(mr)
 

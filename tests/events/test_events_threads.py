@@ -29,6 +29,7 @@ def _run(threads: int, **kw):
 
 def test_two_threads_give_the_events_of_one(monkeypatch):
     monkeypatch.setattr(model_mod, "SPLIT_MIN_SEGMENTS", 2)  # split even this small sensor's steps
+    monkeypatch.setattr(model_mod, "SPLIT_MIN_PIXELS", 1)
     used = set()
     orig = PixelArray._run_range
 
@@ -51,7 +52,7 @@ def test_two_threads_give_the_events_of_one(monkeypatch):
 
 def test_a_small_step_stays_on_one_thread(monkeypatch):
     """Below SPLIT_MIN_SEGMENTS visited segments the updates are not split (handing half over
-    would cost more than it saves); the change check still is."""
+    would cost more than it saves); the change check is split above SPLIT_MIN_PIXELS only."""
     used = []
     orig = PixelArray._run_range
 
@@ -60,6 +61,7 @@ def test_a_small_step_stays_on_one_thread(monkeypatch):
         return orig(self, lo, hi, *a)
 
     monkeypatch.setattr(PixelArray, "_run_range", spy)
+    monkeypatch.setattr(model_mod, "SPLIT_MIN_PIXELS", 1)
     p = PixelParams.nominal(64, 8)
     arr = PixelArray(p, seed=1, threads=2, static_tolerance=2e-3, defer_dlog=0.1, sub_dlog=0.1, sub_dt=2e-4)
     arr.reset(np.full((8, 64), 10.0, np.float32), 0.0)
@@ -74,3 +76,11 @@ def test_a_small_step_stays_on_one_thread(monkeypatch):
 def test_thread_count_is_checked(bad):
     with pytest.raises(ValueError, match="threads must be 1 or 2"):
         PixelArray(PixelParams.nominal(8, 4), threads=bad)
+
+
+def test_a_small_sensor_is_checked_on_one_thread():
+    p = PixelParams.nominal(64, 8)
+    arr = PixelArray(p, seed=1, threads=2, static_tolerance=2e-3, defer_dlog=0.1, sub_dlog=0.1, sub_dt=2e-4)
+    arr.reset(np.full((8, 64), 10.0, np.float32), 0.0)
+    arr.step(np.full((8, 64), 20.0, np.float32), 1e-3)
+    assert p.n_pixels < model_mod.SPLIT_MIN_PIXELS and arr._helper is None
