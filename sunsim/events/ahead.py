@@ -27,11 +27,12 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 
 from sunsim.core.errors import SunsimError
+from sunsim.events.simulator import AHEAD
 
 
-AHEAD_HELD = 6
+AHEAD_HELD = AHEAD + 2
 """The last frames computed, checked against a new one for shared memory: the one in the
-caller's hands and those queued (the simulator asks :data:`sunsim.events.simulator.AHEAD` = 4
+caller's hands and those queued (the simulator asks :data:`sunsim.events.simulator.AHEAD`
 ahead), plus one."""
 
 

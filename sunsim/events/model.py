@@ -264,40 +264,39 @@ class PixelArray:
             self.check(e1)
         t1 = float(t1)
         n_seg = self._changed.size
-        ranges = [(0, n_seg)]
-        if self.threads > 1:
-            # two halves of equal work (the segments that will be visited) on two threads; the
-            # halves touch disjoint pixels, and their buffers joined in segment order are the
-            # one-thread buffer, so the events are the same
-            work = np.cumsum(self._changed | (self._seg_next <= t1))
-            if work[-1] >= SPLIT_MIN_SEGMENTS:
-                mid = int(np.searchsorted(work, work[-1] // 2)) + 1
-                ranges = [(0, mid), (mid, n_seg)]
-        if len(ranges) == 1:
-            raw, stats = self._run_range(0, n_seg, t1, e1, self._bufs[0])
-            parts = [raw]
+        mid = self._split_point(t1) if self.threads > 1 else None
+        if mid is None:
+            cols, stats = self._run_range(0, n_seg, t1, e1, self._bufs[0])
         else:
-            fut = self._helper_pool().submit(self._run_range, ranges[1][0], ranges[1][1], t1, e1, self._bufs[1])
+            fut = self._helper_pool().submit(self._run_range, mid, n_seg, t1, e1, self._bufs[1])
             try:
-                raw_a, stats = self._run_range(ranges[0][0], ranges[0][1], t1, e1, self._bufs[0])
+                cols, stats = self._run_range(0, mid, t1, e1, self._bufs[0])
             finally:
-                raw_b, stats_b = fut.result()
+                cols_b, stats_b = fut.result()
+            # the halves' buffers joined in segment order are the one-thread buffer
+            cols = [np.concatenate((a, b)) for a, b in zip(cols, cols_b)]
             stats[:2] += stats_b[:2]
             stats[2] = max(stats[2], stats_b[2])
             stats[3:] += stats_b[3:]
-            parts = [raw_a, raw_b]
         st.t = t1
         self.substeps += int(stats[4])
         self._checked = False
         if self.defer_dlog > 0:
             np.copyto(self._e_prev, e1)  # the ramps of the next step start at this frame
-        cols = [np.concatenate([p[k] for p in parts]) for k in range(4)] if len(parts) > 1 else parts[0]
         n = cols[0].size
         events = np.empty(n, dtype=EVENT_DTYPE)
         if n:
             pack_sorted(*cols, n, events)
         out = StepStats(int(stats[0]), int(stats[1]), float(stats[2]), float(self._seg_safe.min()), int(stats[3]))
         return events, out
+
+    def _split_point(self, t1: float) -> int | None:
+        """The segment splitting this step's work (the segments to visit: changed, or holding a
+        pixel due by ``t1``) in two equal halves for two threads; None when too few to split."""
+        work = np.cumsum(self._changed | (self._seg_next <= t1))
+        if work[-1] < SPLIT_MIN_SEGMENTS:
+            return None
+        return int(np.searchsorted(work, work[-1] // 2)) + 1
 
     def _helper_pool(self):
         """The second thread of ``threads=2`` (started on first use)."""

@@ -91,7 +91,8 @@ class RunOptions:
             raise SunsimError(f"background_interval must be >= 0 s, got {self.background_interval}")
         if not self.chunk > 0:
             raise SunsimError(f"chunk must be > 0 s, got {self.chunk}")
-        if self.pixel_threads not in (1, 2) or isinstance(self.pixel_threads, bool):
+        if not (isinstance(self.pixel_threads, int) and not isinstance(self.pixel_threads, bool)
+                and self.pixel_threads in (1, 2)):
             raise SunsimError(f"pixel_threads must be 1 or 2, got {self.pixel_threads!r}")
         if self.backend not in ("auto", "numba", "numpy"):
             raise SunsimError(f"backend must be auto, numba or numpy, got {self.backend!r}")
