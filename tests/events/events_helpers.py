@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from sunsim.events import PixelArray, PixelParams, numba_available
+from sunsim.events.matching import match_events
 
 BACKENDS = ["numpy"] + (["numba"] if numba_available() else [])
 
@@ -48,17 +49,8 @@ def per_pixel(events: np.ndarray, width: int) -> dict[tuple[int, int], np.ndarra
 
 
 def matched_timing_errors(ev_a: np.ndarray, ev_ref: np.ndarray, width: int, fast_gap_us: float = 2000.0):
-    """Compare two event streams pixel by pixel: (share of (pixel, polarity) keys with the same
-    event count, |Δt| [µs] of matched events whose same-pixel interval in ``ev_ref`` is
-    ≤ ``fast_gap_us`` (rim pixels), |Δt| of all matched events)."""
-    a, f = per_pixel(ev_a, width), per_pixel(ev_ref, width)
-    keys = set(a) | set(f)
-    same = [k for k in keys if k in a and k in f and a[k].size == f[k].size]
-    fast, errs = [np.zeros(0)], [np.zeros(0)]
-    for k in same:
-        gaps = np.diff(f[k].astype(float))
-        local = np.minimum(np.r_[np.inf, gaps], np.r_[gaps, np.inf])
-        err = np.abs(a[k] - f[k])
-        fast.append(err[local <= fast_gap_us])
-        errs.append(err)
-    return len(same) / max(len(keys), 1), np.concatenate(fast), np.concatenate(errs)
+    """Compare two event streams pixel by pixel (:func:`sunsim.events.matching.match_events`):
+    (share of (pixel, polarity) keys with the same event count, |Δt| [µs] of matched events whose
+    same-pixel interval in ``ev_ref`` is ≤ ``fast_gap_us`` (rim pixels), |Δt| of all matched events)."""
+    m = match_events(ev_a, ev_ref, width, fast_gap_us)
+    return m.share_same_count, m.rim_errors_us, m.errors_us
