@@ -11,15 +11,20 @@ memory pass, one pixel evaluation, the HDF5 write; ``benchmarks/floors.py``).
 ``--compare`` runs a baseline and the chosen settings alternately: ``--baseline exact`` (the
 default) is the exact pipeline of sunsim 0.1 (global adaptive steps, ``--static-tolerance 0
 --background-interval 0``), ``--baseline adaptive`` the global adaptive steps with the default
-tolerances, ``--baseline serial`` the default settings without rendering ahead (one thread
-renders and steps in turn: the events must be identical); the chosen run uses frames with
+tolerances, ``--baseline serial`` the chosen settings without rendering ahead (one thread
+renders and steps in turn: the events must be identical), ``--baseline default`` sunsim's
+default settings (to weigh ``--frame-interval``/``--frame-dlog`` against them); the chosen run uses frames with
 per-pixel substeps (``FrameSteps``). Runs alternate (``--repeat`` rounds, interleaved, so both see the same machine load) and
-also reports how far the event streams differ (counts, and per-pixel event-count differences).
+also reports how far the event streams differ: counts, per-pixel event-count differences, and
+the timing of the events paired per pixel and polarity (median and 99th percentile |Δt|, all
+and on the rim; :mod:`sunsim.events.matching`). Each run also reports its CPU time per thread
+(pixel model, renderer ahead, Dr.Jit workers, keyframe pool; ``benchmarks/thread_cpu.py``).
 
     .venv/bin/python benchmarks/pipeline.py                         # 0.1 s at 1280x720
     .venv/bin/python benchmarks/pipeline.py --compare --duration 0.05
     .venv/bin/python benchmarks/pipeline.py --compare --baseline adaptive --scale 0.25 --duration 0.5
     .venv/bin/python benchmarks/pipeline.py --compare --baseline serial --start 3 --duration 1
+    .venv/bin/python benchmarks/pipeline.py --compare --baseline default --frame-interval 2e-3 --start 3 --duration 1
     .venv/bin/python benchmarks/pipeline.py --scale 0.25 --duration 1
 
 Ctrl-C stops early and reports the runs that completed (and how far the current one got).
@@ -39,6 +44,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from thread_cpu import ROLES, ThreadCPU  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -63,11 +70,13 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
 
     kw = dict(settings)
     name = kw.pop("policy", "frames")
-    kw["policy"] = {"frames": FrameSteps(frame_dlog=args.frame_dlog), "adaptive": StepPolicy()}[name]
-    t0, c0 = time.perf_counter(), time.process_time()
-    s = simulate(scene, path, start=args.start, duration=args.duration, resolution_scale=args.scale,
-                 options=RunOptions(annotate_ghosts=False, **kw), progress=progress)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    frames = {k: kw.pop(k) for k in ("frame_dlog", "frame_interval") if k in kw}
+    kw["policy"] = FrameSteps(**frames) if name == "frames" else StepPolicy()
+    t0 = time.perf_counter()
+    with ThreadCPU() as threads:
+        s = simulate(scene, path, start=args.start, duration=args.duration, resolution_scale=args.scale,
+                     options=RunOptions(annotate_ghosts=False, **kw), progress=progress)
+    wall, cpu = time.perf_counter() - t0, threads.total_s
     bar.remove_task(task)
     peak = _peak_rss_mib()  # before any events are read back for --compare
     ev = read_events(path) if args.compare else None
@@ -84,7 +93,7 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
         "pixels_visited": s.pixels_updated / (steps * s.n_pixels),
         "segments_flagged": s.segments_flagged / (steps * s.n_segments),
         "peak_rss_mib": peak, "_events": ev,
-        "cost": cost_model(s, wall),
+        "cost": cost_model(s, wall), "cpu_by_thread_s": threads.by_role,
     }
 
 
@@ -102,7 +111,11 @@ def cost_model(s, wall: float) -> dict:
 
 
 def compare_events(a: np.ndarray, b: np.ndarray, shape: tuple[int, int]) -> dict:
-    """Count differences between two event streams: totals and per-pixel counts."""
+    """Differences of stream ``b`` from the reference ``a``: totals, per-pixel counts, and the
+    timing of the events paired per pixel and polarity (:func:`sunsim.events.matching.match_events`:
+    |Δt| [µs], all and on the rim, where the reference's same-pixel events are ≤ 2 ms apart)."""
+    from sunsim.events.matching import match_events
+
     w, h = shape
 
     def counts(ev):
@@ -114,7 +127,7 @@ def compare_events(a: np.ndarray, b: np.ndarray, shape: tuple[int, int]) -> dict
             "relative_count_difference": (b.size - a.size) / max(a.size, 1),
             "pixels_with_events_ref": int(np.count_nonzero(ca)),
             "pixels_differing": int(np.count_nonzero(d)), "per_pixel_abs_diff_sum": int(d.sum()),
-            "max_per_pixel_diff": int(d.max(initial=0))}
+            "max_per_pixel_diff": int(d.max(initial=0)), "timing": match_events(b, a, w).summary()}
 
 
 def report(r: dict, console) -> None:
@@ -131,6 +144,9 @@ def report(r: dict, console) -> None:
         f"{r['rejected']} rejected proposals; per step {100 * r['pixels_visited']:.2f} % pixels updated, "
         f"{100 * r['segments_flagged']:.2f} % segments flagged, {r['substeps_per_update']:.2f} substeps per update\n"
         f"  writing {st['writing']:6.2f} s")
+    if r["cpu_by_thread_s"]:
+        parts = ", ".join(f"{role} {r['cpu_by_thread_s'][role]:.2f} s ({what})" for role, what in ROLES)
+        console.print(f"  CPU by thread: {parts}")
     c, f = r["cost"], r.get("floors")
     if f:
         frame_ms = c["optics_us_per_render"] / 1e3
@@ -161,16 +177,23 @@ def main(argv=None) -> int:
                     help="knot spacing [s] of the interpolated ghost/flare background (default: sunsim's default)")
     ap.add_argument("--compare", action="store_true", help="also run the exact settings, interleaved")
     ap.add_argument("--repeat", type=int, default=1, help="rounds (with --compare: pairs)")
-    ap.add_argument("--frame-dlog", type=float, default=1.0, help="FrameSteps.frame_dlog [ln] of the chosen run")
-    ap.add_argument("--baseline", choices=("exact", "adaptive", "serial"), default="exact", help="the --compare baseline")
+    ap.add_argument("--frame-dlog", type=float, default=None,
+                    help="FrameSteps.frame_dlog [ln] of the chosen run (default: sunsim's, 1 ln)")
+    ap.add_argument("--frame-interval", type=float, default=None,
+                    help="FrameSteps.frame_interval [s] of the chosen run (default: sunsim's, 1 ms)")
+    ap.add_argument("--baseline", choices=("exact", "adaptive", "serial", "default"), default="exact",
+                    help="the --compare baseline (default: sunsim's default settings)")
     ap.add_argument("--json", type=Path, help="write the results as JSON")
     args = ap.parse_args(argv)
     console = Console(stderr=True)
     scene = sunsim.load_scene(args.scene)
     new = {k: v for k, v in (("static_tolerance", args.static_tolerance),
-                             ("background_interval", args.background_interval)) if v is not None}
+                             ("background_interval", args.background_interval),
+                             ("frame_dlog", args.frame_dlog), ("frame_interval", args.frame_interval)) if v is not None}
+    frames = {k: v for k, v in new.items() if k.startswith("frame_")}
     base = {"exact": {"static_tolerance": 0.0, "background_interval": 0.0, "policy": "adaptive"},
-            "adaptive": {"policy": "adaptive"}, "serial": {"render_ahead": False}}[args.baseline]
+            "adaptive": {"policy": "adaptive"}, "serial": {"render_ahead": False, **frames},
+            "default": {}}[args.baseline]
     runs = [(args.baseline, base)] if args.compare else []
     runs.append(("default" if not new else "chosen", new))
     results: list[dict] = []
@@ -197,7 +220,15 @@ def main(argv=None) -> int:
                     d = compare_events(pair[0]["_events"], pair[1]["_events"], w)
                     d["speedup"] = pair[0]["wall_s"] / pair[1]["wall_s"]
                     diffs.append(d)
-                    bar.console.print(f"  [bold]speed-up {d['speedup']:.2f}×[/]; event differences: {d}")
+                    tm = d["timing"]
+                    bar.console.print(
+                        f"  [bold]speed-up {d['speedup']:.2f}×[/]; events {d['events_ref']} → {d['events_new']} "
+                        f"({100 * d['relative_count_difference']:+.3f} %), {d['pixels_differing']} of "
+                        f"{d['pixels_with_events_ref']} pixels with events differ (by ≤ {d['max_per_pixel_diff']}); "
+                        f"event times, paired per pixel and polarity ({100 * tm['share_same_count']:.2f} % of the keys "
+                        f"have equal counts): |Δt| median {tm['median_us']:.0f} µs, 99 % {tm['p99_us']:.0f} µs; "
+                        f"on the rim (≤ 2 ms apart) median {tm['rim_median_us']:.0f} µs, 99 % {tm['rim_p99_us']:.0f} µs, "
+                        f"max {tm['rim_max_us']:.0f} µs")
         except KeyboardInterrupt:
             console.print("[yellow]interrupted: reporting the completed runs[/]")
     if args.json:
