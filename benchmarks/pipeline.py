@@ -175,7 +175,7 @@ def main(argv=None) -> int:
                     help="fast-path static tolerance (relative; default: sunsim's default)")
     ap.add_argument("--background-interval", type=float, default=None,
                     help="knot spacing [s] of the interpolated ghost/flare background (default: sunsim's default)")
-    ap.add_argument("--compare", action="store_true", help="also run the exact settings, interleaved")
+    ap.add_argument("--compare", action="store_true", help="also run the --baseline settings, interleaved")
     ap.add_argument("--repeat", type=int, default=1, help="rounds (with --compare: pairs)")
     ap.add_argument("--frame-dlog", type=float, default=None,
                     help="FrameSteps.frame_dlog [ln] of the chosen run (default: sunsim's, 1 ln)")
@@ -190,6 +190,9 @@ def main(argv=None) -> int:
     new = {k: v for k, v in (("static_tolerance", args.static_tolerance),
                              ("background_interval", args.background_interval),
                              ("frame_dlog", args.frame_dlog), ("frame_interval", args.frame_interval)) if v is not None}
+    if args.compare and args.baseline == "default" and not new:
+        ap.error("--baseline default compares sunsim's defaults with chosen settings: give some "
+                 "(--frame-interval, --frame-dlog, --static-tolerance, --background-interval)")
     frames = {k: v for k, v in new.items() if k.startswith("frame_")}
     base = {"exact": {"static_tolerance": 0.0, "background_interval": 0.0, "policy": "adaptive"},
             "adaptive": {"policy": "adaptive"}, "serial": {"render_ahead": False, **frames},
