@@ -41,24 +41,32 @@ class ThreadCPU:
         self.interval_s = interval_s
         self.available = Path("/proc/self/task").is_dir()
         self._tick = os.sysconf("SC_CLK_TCK") if self.available else 100
-        self._last: dict[str, tuple[str, float]] = {}
-        self._start: dict[str, float] = {}
+        self._last: dict[tuple[str, int], tuple[str, float]] = {}
+        self._names: dict[tuple[str, int], str] = {}
+        self._start: dict[tuple[str, int], float] = {}
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.by_role: dict[str, float] = {}
         self.total_s = 0.0
 
-    def _sample(self) -> dict[str, tuple[str, float]]:
-        names = {str(t.native_id): t.name for t in threading.enumerate()}
+    def _sample(self) -> dict[tuple[str, int], tuple[str, float]]:
+        """(name, CPU s) of every live thread, keyed by (thread id, start time): the kernel reuses
+        the ids of ended threads. A thread's name is looked up once (its Python name where it has
+        one, else the kernel's ``comm``); its stat file is read each time."""
         out = {}
         for tid in os.listdir("/proc/self/task"):
             try:
-                stat = Path(f"/proc/self/task/{tid}/stat").read_text()
-                comm = names.get(tid) or Path(f"/proc/self/task/{tid}/comm").read_text().strip()
+                with open(f"/proc/self/task/{tid}/stat", "rb") as f:
+                    fields = f.read().rsplit(b")", 1)[1].split()
+                key = (tid, int(fields[19]))  # field 22 of stat: the start time [ticks]
+                name = self._names.get(key)
+                if name is None:
+                    py = {str(t.native_id): t.name for t in threading.enumerate()}
+                    name = py.get(tid) or Path(f"/proc/self/task/{tid}/comm").read_text().strip()
+                    self._names[key] = name
             except OSError:  # the thread ended
                 continue
-            fields = stat.rsplit(")", 1)[1].split()
-            out[tid] = (comm, (int(fields[11]) + int(fields[12])) / self._tick)
+            out[key] = (name, (int(fields[11]) + int(fields[12])) / self._tick)
         return out
 
     def _loop(self) -> None:
@@ -68,7 +76,7 @@ class ThreadCPU:
     def __enter__(self) -> ThreadCPU:
         self._c0 = time.process_time()
         if self.available:
-            self._start = {tid: cpu for tid, (_, cpu) in self._sample().items()}
+            self._start = {key: cpu for key, (_, cpu) in self._sample().items()}
             self._thread = threading.Thread(target=self._loop, name="benchmark-thread-cpu", daemon=True)
             self._thread.start()
         return self
@@ -81,11 +89,9 @@ class ThreadCPU:
         self._thread.join()
         self._last.update(self._sample())
         roles = {role: 0.0 for role, _ in ROLES}
-        for tid, (name, cpu) in self._last.items():
-            if name == "benchmark-thread-cpu":
-                continue
-            used = cpu - self._start.get(tid, 0.0)
-            if _role(name) != "other":
-                roles[_role(name)] += used
+        for key, (name, cpu) in self._last.items():
+            role = _role(name)
+            if role != "other":  # (the sampler itself counts there)
+                roles[role] += cpu - self._start.get(key, 0.0)
         roles["other"] = max(self.total_s - sum(roles.values()), 0.0)  # pools, ended threads, the sampler
         self.by_role = roles
