@@ -90,29 +90,41 @@ class Placed:
 @numba.njit(cache=True, nogil=True)
 def _add_shifted(canvas, crop, ox, oy, scale):
     """canvas[y, x] += scale · crop sampled at (x − ox, y − oy), bilinear (ox, oy may be
-    fractional)."""
+    fractional).
+
+    Written as a gather over the canvas pixels the shifted crop reaches (vectorised): each
+    canvas pixel adds its four taps in the order a scatter over the crop in row-major order
+    would (the crop pixel above-left first), so the sums are those of the scatter bit for bit
+    (a zero tap, inside the crop or on the zero border around it, adds ±0, which changes no sum:
+    a canvas that starts at +0 never holds −0).
+    """
     h, w = canvas.shape
     ch, cw = crop.shape
     fx, fy = math.floor(ox), math.floor(oy)
     ax, ay = ox - fx, oy - fy
     ix, iy = int(fx), int(fy)
     w00, w10, w01, w11 = scale * (1 - ax) * (1 - ay), scale * ax * (1 - ay), scale * (1 - ax) * ay, scale * ax * ay
+    y_lo, y_hi = max(iy, 0), min(iy + ch + 1, h)
+    x_lo, x_hi = max(ix, 0), min(ix + cw + 1, w)
+    if y_lo >= y_hi or x_lo >= x_hi:
+        return
+    pad = np.zeros((ch + 2, cw + 2), np.float64)  # pad[j + 1, i + 1] = crop[j, i]
     for j in range(ch):
+        prow, crow = pad[j + 1, 1:cw + 1], crop[j]
         for i in range(cw):
-            v = crop[j, i]
-            if v == 0.0:
-                continue
-            x, y = i + ix, j + iy
-            if 0 <= y < h:
-                if 0 <= x < w:
-                    canvas[y, x] += w00 * v
-                if 0 <= x + 1 < w:
-                    canvas[y, x + 1] += w10 * v
-            if 0 <= y + 1 < h:
-                if 0 <= x < w:
-                    canvas[y + 1, x] += w01 * v
-                if 0 <= x + 1 < w:
-                    canvas[y + 1, x + 1] += w11 * v
+            prow[i] = crow[i]
+    n = x_hi - x_lo
+    for y in range(y_lo, y_hi):
+        up = pad[y - iy, x_lo - ix:x_lo - ix + n + 1]  # crop row y − iy − 1
+        dn = pad[y - iy + 1, x_lo - ix:x_lo - ix + n + 1]  # crop row y − iy
+        row = canvas[y, x_lo:x_hi]
+        for k in range(n):
+            c = row[k]
+            c += w11 * up[k]
+            c += w01 * up[k + 1]
+            c += w10 * dn[k]
+            c += w00 * dn[k + 1]
+            row[k] = c
 
 
 @numba.njit(cache=True, nogil=True)
@@ -134,25 +146,83 @@ def _upsample_taps(n, nc, m):
 
 
 @numba.njit(cache=True, nogil=True)
+def _ok_range(ok):
+    """[lo, hi) of the True entries of ``ok`` (they are contiguous: the taps grow with the index)."""
+    n = ok.size
+    lo = 0
+    while lo < n and not ok[lo]:
+        lo += 1
+    hi = lo
+    while hi < n and ok[hi]:
+        hi += 1
+    return lo, hi
+
+
+@numba.njit(cache=True, nogil=True)
+def _hinterp(crow, i0s, b0s, b1s, lo, hi, out):
+    """out[x] = b0·crow[i0] + b1·crow[i0 + 1] for x in [lo, hi): one coarse row upsampled ×2
+    along x (the inner sums of :func:`_upsample2_add`)."""
+    o, i0, b0, b1 = out[lo:hi], i0s[lo:hi], b0s[lo:hi], b1s[lo:hi]
+    for k in range(hi - lo):
+        o[k] = b0[k] * crow[i0[k]] + b1[k] * crow[i0[k] + 1]
+
+
+@numba.njit(cache=True, nogil=True)
+def _row_pair(coarse, j0, i0s, b0s, b1s, lo, hi, h0, h1, held):
+    """(h0, h1) = coarse rows j0 and j0 + 1 upsampled along x, reusing the rows already held
+    (``held`` = [row in h0, row in h1], updated): each coarse row is interpolated once per
+    pass, and the fine rows blend two of them."""
+    if held[0] != j0:
+        if held[1] == j0:
+            h0, h1 = h1, h0
+            held[0], held[1] = held[1], held[0]
+        else:
+            _hinterp(coarse[j0], i0s, b0s, b1s, lo, hi, h0)
+            held[0] = j0
+    if held[1] != j0 + 1:
+        _hinterp(coarse[j0 + 1], i0s, b0s, b1s, lo, hi, h1)
+        held[1] = j0 + 1
+    return h0, h1
+
+
+@numba.njit(cache=True, nogil=True)
 def _upsample2_add(fine, coarse, margin):
     """fine += coarse upsampled ×2 (bilinear; level-b/2 pixel i sits at level-b coordinate
     i/2 − 1/4, so the weights are ¼ and ¾); both arrays carry ``margin`` pixels around their
-    level grid."""
+    level grid. Separable: each coarse row is interpolated along x once, and each fine row adds
+    a0·(row j0) + a1·(row j0 + 1), the same float64 operations in the same order as the
+    four-tap sum a0·(b0·c00 + b1·c01) + a1·(b0·c10 + b1·c11)."""
     h, w = fine.shape
     ch, cw = coarse.shape
     m = int(margin)
     j0s, a0s, a1s, rows_ok = _upsample_taps(h, ch, m)
     i0s, b0s, b1s, cols_ok = _upsample_taps(w, cw, m)
+    lo, hi = _ok_range(cols_ok)
+    h0 = np.empty(w, np.float64)
+    h1 = np.empty(w, np.float64)
+    held = np.array([-1, -1], np.int64)
     for y in range(h):
         if not rows_ok[y]:
             continue
-        j0, a0, a1 = j0s[y], a0s[y], a1s[y]
-        r0, r1 = coarse[j0], coarse[j0 + 1]
-        row = fine[y]
-        for x in range(w):
-            if cols_ok[x]:
-                i0, b0, b1 = i0s[x], b0s[x], b1s[x]
-                row[x] += a0 * (b0 * r0[i0] + b1 * r0[i0 + 1]) + a1 * (b0 * r1[i0] + b1 * r1[i0 + 1])
+        h0, h1 = _row_pair(coarse, j0s[y], i0s, b0s, b1s, lo, hi, h0, h1, held)
+        a0, a1 = a0s[y], a1s[y]
+        row, g0, g1 = fine[y, lo:hi], h0[lo:hi], h1[lo:hi]  # slices: the loop vectorises
+        for k in range(hi - lo):
+            row[k] += a0 * g0[k] + a1 * g1[k]
+
+
+@numba.njit(cache=True, nogil=True)
+def _add_row(orow, frow):
+    """orow += frow (float32 ← float64 sum), where the coarse level adds nothing."""
+    for k in range(orow.size):
+        orow[k] = np.float32(np.float64(orow[k]) + frow[k])
+
+
+@numba.njit(cache=True, nogil=True)
+def _add_zero(orow):
+    """orow += 0.0, as the fused sum does where neither canvas adds anything (it folds −0 to +0)."""
+    for k in range(orow.size):
+        orow[k] = np.float32(np.float64(orow[k]) + 0.0)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -160,26 +230,43 @@ def _upsample2_finish(out, fine, have_fine, coarse, margin):
     """The last step of :func:`compose`, fused: out += (fine + coarse upsampled ×2) over the
     sensor (``out`` float32 (H, W), ``fine`` the level-1 canvas with ``margin``, all zero when
     ``have_fine`` is False and then not read). The same float64 arithmetic as upsampling into
-    the level-1 canvas and adding it to ``out``, without the canvas pass."""
+    the level-1 canvas (separably, as :func:`_upsample2_add`) and adding it to ``out``, without
+    the canvas pass."""
     hh, ww = out.shape
     ch, cw = coarse.shape
     m = int(margin)
     j0s, a0s, a1s, rows_ok = _upsample_taps(hh + 2 * m, ch, m)
     i0s, b0s, b1s, cols_ok = _upsample_taps(ww + 2 * m, cw, m)
+    lo, hi = _ok_range(cols_ok)
+    lo, hi = max(lo, m), min(hi, m + ww)  # the taps inside the sensor's columns
+    hi = max(hi, lo)
+    h0 = np.empty(ww + 2 * m, np.float64)
+    h1 = np.empty(ww + 2 * m, np.float64)
+    held = np.array([-1, -1], np.int64)
     for yy in range(hh):
         y = yy + m
-        j0, a0, a1 = j0s[y], a0s[y], a1s[y]
-        r_ok = rows_ok[y]
-        r0 = coarse[max(j0, 0)]
-        r1 = coarse[min(max(j0 + 1, 0), ch - 1)]
         orow = out[yy]
-        for xx in range(ww):
-            x = xx + m
-            v = fine[y, x] if have_fine else 0.0
-            if r_ok and cols_ok[x]:
-                i0, b0, b1 = i0s[x], b0s[x], b1s[x]
-                v += a0 * (b0 * r0[i0] + b1 * r0[i0 + 1]) + a1 * (b0 * r1[i0] + b1 * r1[i0 + 1])
-            orow[xx] = np.float32(np.float64(orow[xx]) + v)
+        frow = fine[y if have_fine else 0, m:m + ww]  # not read without a fine canvas
+        if rows_ok[y]:
+            h0, h1 = _row_pair(coarse, j0s[y], i0s, b0s, b1s, lo, hi, h0, h1, held)
+            a0, a1 = a0s[y], a1s[y]
+            i_lo, i_hi = lo - m, hi - m
+        else:
+            i_lo = i_hi = ww
+        # slices, so that the loops index from 0 and vectorise (an offset index did not)
+        mid, fmid = orow[i_lo:i_hi], frow[i_lo:i_hi]
+        g0, g1 = h0[i_lo + m:i_hi + m], h1[i_lo + m:i_hi + m]
+        n = i_hi - i_lo
+        if have_fine:
+            _add_row(orow[:i_lo], frow[:i_lo])
+            for k in range(n):
+                mid[k] = np.float32(np.float64(mid[k]) + (fmid[k] + (a0 * g0[k] + a1 * g1[k])))
+            _add_row(orow[i_hi:], frow[i_hi:])
+        else:
+            _add_zero(orow[:i_lo])
+            for k in range(n):
+                mid[k] = np.float32(np.float64(mid[k]) + (0.0 + (a0 * g0[k] + a1 * g1[k])))
+            _add_zero(orow[i_hi:])
 
 
 def compose_window(images: list[PathImage], grid: SensorGrid, shifts_px: list[tuple[float, float]],
