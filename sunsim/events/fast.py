@@ -47,7 +47,7 @@ from sunsim.events.pixel import SAFETY
 from sunsim.events.rng import uniform_scalar
 from sunsim.events.substeps import substep_end
 
-__all__ = ["PIXEL_MAX", "PRM_FIELDS", "SEG", "check_segments", "n_segments", "pack_sorted", "process_step", "segment_minima"]
+__all__ = ["PIXEL_MAX", "PRM_FIELDS", "SEG", "check_segments", "chunk_bounds", "n_segments", "pack_sorted", "process_step", "segment_minima"]
 
 PIXEL_MAX = 4096
 """Most events one pixel may emit in one step (the output buffer keeps this much headroom)."""
@@ -480,6 +480,31 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
         next_i[sg] = m_due
         safe_seg_i[sg] = m_safe
     return n, seg_stop, 0
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def chunk_bounds(changed, seg_next, t1, chunks, min_work):
+    """Segment bounds [0, …, n] (int64) cutting the segments to visit at ``t1`` [s] (``changed``,
+    or ``seg_next`` ≤ t1) into at most ``chunks`` runs of equal numbers to visit, each at least
+    ``min_work`` // 2 of them; empty when fewer than ``min_work`` are to be visited."""
+    n = changed.size
+    total = 0
+    for sg in range(n):
+        total += changed[sg] | (seg_next[sg] <= t1)
+    if total < min_work:
+        return np.empty(0, np.int64)
+    k = min(chunks, total // max(min_work // 2, 1))
+    bounds = np.empty(k + 1, np.int64)
+    bounds[0] = 0
+    bounds[k] = n
+    c = 0
+    j = 1
+    for sg in range(n):
+        c += changed[sg] | (seg_next[sg] <= t1)
+        while j < k and c >= (total * j) // k:  # run j − 1 holds its share: it ends here
+            bounds[j] = sg + 1
+            j += 1
+    return bounds
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")

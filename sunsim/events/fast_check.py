@@ -178,7 +178,7 @@ def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, y_lo, y_hi, changed, 
 
 
 def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=None, e_hi=None, e_prev=None,
-                   helper=None):
+                   share=None, chunks=2):
     """Flag changed segments (bool, in place) and return the largest relative input change.
 
     ``tol == 0``: exact (any bit of the clipped float32 input differs); otherwise a pixel counts
@@ -186,8 +186,9 @@ def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=No
     per-pixel deferral bands ``e_lo``/``e_hi`` [W/m²] (see :func:`sunsim.events.fast.process_step`),
     when it leaves its band. The ratio |Δc|/(min(c) + E_dark) is evaluated over the changed pixels
     (with bands: from the previous frame ``e_prev``, where their ramps start — the change a
-    step's ramp must follow). With bands, a ``helper`` executor checks the lower half of the rows
-    on its thread meanwhile (the same flags and ratio).
+    step's ramp must follow). With bands and ``share`` (a callable running a list of jobs on two
+    threads, :meth:`sunsim.events.model.PixelArray._share`), the rows are checked in ``chunks``
+    blocks shared between the threads (the same flags and ratio).
     Raises ValueError for NaN or negative irradiance (checked in the exact pass only).
     """
     ratio = np.zeros(1, np.float32)
@@ -195,17 +196,14 @@ def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=No
         if _flag_exact(e1, e_held, np.float32(esat).view(np.uint32), esat, edark, width, height, changed, ratio) and _bad_input(e1):
             raise ValueError("irradiance must be >= 0 and not NaN")
     elif e_lo is not None:
-        if helper is None:
+        if share is None:
             _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, 0, height, changed, ratio)
         else:
-            mid = height // 2
-            lower = np.zeros(1, np.float32)
-            fut = helper.submit(_flag_band, e1, e_lo, e_hi, e_prev, esat, edark, width, mid, height, changed, lower)
-            try:
-                _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, 0, mid, changed, ratio)
-            finally:
-                fut.result()
-            ratio[0] = max(ratio[0], lower[0])
+            rows = [height * k // chunks for k in range(chunks + 1)]
+            parts = np.zeros(chunks, np.float32)
+            share([lambda _bufs, k=k: _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, rows[k], rows[k + 1],
+                                                 changed, parts[k:k + 1]) for k in range(chunks)])
+            ratio[0] = parts.max()
     else:
         _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio)
     return float(ratio[0])

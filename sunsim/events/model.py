@@ -16,6 +16,7 @@ Irradiance images are (H, W) [W/m²], finite and ≥ 0; times are seconds ≥ 0.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -36,11 +37,17 @@ from sunsim.events.reference import StepStats, max_relative_change, reference_st
 
 
 SPLIT_MIN_SEGMENTS = 64
-"""With ``threads=2`` a step's updates are split in two only when at least this many segments
-are visited (below, handing half to the second thread costs more than it saves)."""
+"""With ``threads=2`` a step's updates are shared between the threads only when at least this
+many segments are visited (below, handing work to the second thread costs more than it saves),
+in chunks of at least half this many."""
 SPLIT_MIN_PIXELS = 1 << 18
 """... and its change check only on sensors of at least this many pixels (a 1280×720 check takes
 ~1 ms; a 320×180 preview's, ~60 µs, less than the hand-over)."""
+SPLIT_CHUNKS = 8
+"""With ``threads=2`` a split step (or check) is cut into this many chunks of equal work, and the
+two threads take the next chunk in turn until none is left: when the second core is busy (the
+renderer ahead runs there), the calling thread does more of the chunks instead of waiting for
+a fixed half. The chunks are joined in segment order, so the events are those of one thread."""
 
 
 def numba_available() -> bool:
@@ -88,11 +95,12 @@ class PixelArray:
         [ln] wide on each side, inside which a pixel provably cannot fire and is left alone
         (0 = off; see :func:`sunsim.events.fast.process_step`).
     threads:
-        Fast path only: 2 splits each step's change check (top and bottom halves of the rows) and
-        pixel updates (two runs of segments with equal numbers to visit) between the calling
-        thread and a second one; the kernels release the GIL and the halves touch disjoint
-        pixels, and the event buffers are joined in segment order, so the events are identical to
-        one thread's (tests/events/test_events_threads.py). :meth:`close` stops the thread.
+        Fast path only: 2 shares each step's change check (blocks of rows) and pixel updates
+        (runs of segments with equal numbers to visit), :data:`SPLIT_CHUNKS` chunks each, between
+        the calling thread and a second one, each taking the next chunk until none is left; the
+        kernels release the GIL and the chunks touch disjoint pixels, and the event buffers are
+        joined in segment order, so the events are identical to one thread's
+        (tests/events/test_events_threads.py). :meth:`close` stops the thread.
     """
 
     def __init__(self, params: PixelParams, seed: int = 0, backend: str = "auto", static_tolerance: float = 0.0,
@@ -159,7 +167,8 @@ class PixelArray:
         mr = check_segments(e1, st.e_held, self._esat32, self._edark32, np.float32(self.static_tolerance),
                             p.width, p.height, self._changed, self._e_lo if bands else None,
                             self._e_hi if bands else None, self._e_prev if bands else None,
-                            helper=self._helper_pool() if self.threads > 1 and p.n_pixels >= SPLIT_MIN_PIXELS else None)
+                            share=self._share if self.threads > 1 and p.n_pixels >= SPLIT_MIN_PIXELS else None,
+                            chunks=SPLIT_CHUNKS)
         self._checked = True
         return float(mr)
 
@@ -264,20 +273,19 @@ class PixelArray:
             self.check(e1)
         t1 = float(t1)
         n_seg = self._changed.size
-        mid = self._split_point(t1) if self.threads > 1 else None
-        if mid is None:
+        bounds = self._split_bounds(t1) if self.threads > 1 else None
+        if bounds is None:
             cols, stats = self._run_range(0, n_seg, t1, e1, self._bufs[0])
         else:
-            fut = self._helper_pool().submit(self._run_range, mid, n_seg, t1, e1, self._bufs[1])
-            try:
-                cols, stats = self._run_range(0, mid, t1, e1, self._bufs[0])
-            finally:
-                cols_b, stats_b = fut.result()
-            # the halves' buffers joined in segment order are the one-thread buffer
-            cols = [np.concatenate((a, b)) for a, b in zip(cols, cols_b)]
-            stats[:2] += stats_b[:2]
-            stats[2] = max(stats[2], stats_b[2])
-            stats[3:] += stats_b[3:]
+            parts = self._share([lambda bufs, lo=lo, hi=hi: self._run_range(lo, hi, t1, e1, bufs)
+                                 for lo, hi in zip(bounds[:-1], bounds[1:])])
+            # the chunks' buffers joined in segment order are the one-thread buffer
+            cols = [np.concatenate([c[k] for c, _ in parts]) for k in range(4)]
+            stats = parts[0][1].copy()
+            for _, b in parts[1:]:
+                stats[:2] += b[:2]
+                stats[2] = max(stats[2], b[2])
+                stats[3:] += b[3:]
         st.t = t1
         self.substeps += int(stats[4])
         self._checked = False
@@ -290,13 +298,32 @@ class PixelArray:
         out = StepStats(int(stats[0]), int(stats[1]), float(stats[2]), float(self._seg_safe.min()), int(stats[3]))
         return events, out
 
-    def _split_point(self, t1: float) -> int | None:
-        """The segment splitting this step's work (the segments to visit: changed, or holding a
-        pixel due by ``t1``) in two equal halves for two threads; None when too few to split."""
-        work = np.cumsum(self._changed | (self._seg_next <= t1))
-        if work[-1] < SPLIT_MIN_SEGMENTS:
-            return None
-        return int(np.searchsorted(work, work[-1] // 2)) + 1
+    def _split_bounds(self, t1: float) -> list[int] | None:
+        """Segment bounds [0, …, n] cutting this step's work (the segments to visit: changed, or
+        holding a pixel due by ``t1``) into :data:`SPLIT_CHUNKS` chunks of equal work for
+        :meth:`_share`; None when too little to split."""
+        from sunsim.events.fast import chunk_bounds
+
+        bounds = chunk_bounds(self._changed, self._seg_next, float(t1), SPLIT_CHUNKS, SPLIT_MIN_SEGMENTS)
+        return bounds.tolist() if bounds.size else None
+
+    def _share(self, jobs: list) -> list:
+        """Run ``jobs`` (each called with a thread's event buffers) on this thread and the second
+        one, each thread taking the next job until none is left; the results in job order. A
+        job's arrays must be disjoint from the others' (the chunks' segments or rows are)."""
+        results = [None] * len(jobs)
+        order = itertools.count()  # next() is atomic under the GIL
+
+        def work(bufs) -> None:
+            while (k := next(order)) < len(jobs):
+                results[k] = jobs[k](bufs)
+
+        fut = self._helper_pool().submit(work, self._bufs[1])
+        try:
+            work(self._bufs[0])
+        finally:
+            fut.result()
+        return results
 
     def _helper_pool(self):
         """The second thread of ``threads=2`` (started on first use)."""

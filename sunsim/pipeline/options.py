@@ -79,7 +79,7 @@ class RunOptions:
     :meth:`describe` (nor of a run's fingerprint)."""
     pixel_threads: int = 2
     """Threads of the pixel model's fast path (1 or 2: the change check and the pixel updates
-    split in two halves of the sensor; :class:`~sunsim.events.model.PixelArray`). The events
+    shared in chunks of the sensor; :class:`~sunsim.events.model.PixelArray`). The events
     are the same either way (not part of :meth:`describe`)."""
 
     def __post_init__(self) -> None:

@@ -84,3 +84,49 @@ def test_a_small_sensor_is_checked_on_one_thread():
     arr.reset(np.full((8, 64), 10.0, np.float32), 0.0)
     arr.step(np.full((8, 64), 20.0, np.float32), 1e-3)
     assert p.n_pixels < model_mod.SPLIT_MIN_PIXELS and arr._helper is None
+
+
+def test_chunk_bounds_cut_the_work_into_equal_runs():
+    """fast.chunk_bounds: the first segment where the running count of segments to visit reaches
+    j/k of the total ends run j − 1 (numpy's cumsum + searchsorted as the oracle)."""
+    from sunsim.events.fast import chunk_bounds
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        n = int(rng.integers(1, 300))
+        changed = rng.random(n) < rng.random()
+        seg_next = np.where(rng.random(n) < 0.3, 0.5, 2.0)
+        chunks, min_work = int(rng.integers(1, 10)), int(rng.integers(1, 80))
+        work = np.cumsum(changed | (seg_next <= 1.0))
+        total = int(work[-1])
+        got = chunk_bounds(changed, seg_next, 1.0, chunks, min_work).tolist()
+        if total < min_work:
+            assert got == []
+            continue
+        k = min(chunks, total // max(min_work // 2, 1))
+        assert got == [0, *(int(c) + 1 for c in np.searchsorted(work, (total * np.arange(1, k)) // k)), n]
+
+
+def test_a_slow_second_thread_leaves_its_chunks_to_the_first(monkeypatch):
+    """The threads take the next chunk in turn: when the second one is held up (its core busy),
+    the calling thread does the rest, and the events are still those of one thread."""
+    monkeypatch.setattr(model_mod, "SPLIT_MIN_SEGMENTS", 2)
+    monkeypatch.setattr(model_mod, "SPLIT_MIN_PIXELS", 1)
+    ran = []
+    orig = PixelArray._run_range
+
+    def slow_helper(self, lo, hi, *a):
+        helper = threading.current_thread().name.startswith("sunsim-pixels")
+        if helper:
+            threading.Event().wait(0.02)
+        ran.append((helper, lo, hi))
+        return orig(self, lo, hi, *a)
+
+    monkeypatch.setattr(PixelArray, "_run_range", slow_helper)
+    ev2, s2 = _run(2)
+    monkeypatch.setattr(PixelArray, "_run_range", orig)
+    ev1, _ = _run(1)
+    assert ev1.size > 5000 and np.array_equal(ev1, ev2)
+    by_main = sum(1 for helper, _, _ in ran if not helper)
+    by_helper = len(ran) - by_main
+    assert by_helper > 0 and by_main > 2 * by_helper  # the first thread took most chunks
