@@ -86,16 +86,44 @@ def test_rejected_proposals_are_retried_on_the_calling_thread():
 
 
 def test_a_steadily_moving_input_is_guessed_two_frames_ahead():
-    """While the frame interval caps the steps (the sun moving), the frame after next is known
-    too: nothing is computed in vain."""
+    """While the frame interval caps the steps (the sun moving), the frames after next are known
+    too: every guess made from then on is a frame asked for later, so nothing is computed in
+    vain. (The first steps grow towards the cap, and guesses made then may be wrong; whether
+    the worker has started such a frame before it is dropped depends on the threads' timing,
+    so those are only counted.)"""
     slow = MovingSpot((32, 64), 10.0, 16.0, 100.0, 0.0, 7.0, 3.0, 5e5, 1e-2)
     p = PixelParams.nominal(64, 32, hot_pixel_fraction=0.0)
     src = _Recorder(slow)
-    with AheadIrradiance(src) as irr:
-        sim = EventSimulator(irr, p, 0.03, seed=3, policy=FrameSteps(), chunk=0.01, static_tolerance=2e-3)
+    log = []
+
+    class Logged(AheadIrradiance):
+        def __call__(self, t):
+            log.append(("ask", t))
+            return super().__call__(t)
+
+        def prefetch(self, *times):
+            log.append(("guess", times))
+            return super().prefetch(*times)
+
+    policy = FrameSteps()
+    with Logged(src) as irr:
+        sim = EventSimulator(irr, p, 0.03, seed=3, policy=policy, chunk=0.01, static_tolerance=2e-3)
         sim.events()
     assert sim.stats.rejected == 0 and sim.stats.steps > 25
-    assert irr.calls == sim.stats.evaluations and irr.hits == sim.stats.steps - 1
+    asked = [t for kind, t in log if kind == "ask"]
+    capped = next(k for k in range(len(asked) - 1) if asked[k + 1] - asked[k] >= policy.frame_interval * (1 - 1e-9))
+    later = set(asked)
+    wrong_early = 0
+    n_ask = 0
+    for kind, value in log:
+        if kind == "ask":
+            n_ask += 1
+        elif n_ask > capped + 1:  # guessed once the steps are capped: all right
+            assert all(t in later for t in value), value
+        else:
+            wrong_early += sum(t not in later for t in value)
+    assert irr.hits == sim.stats.steps - 1
+    assert sim.stats.evaluations <= irr.calls <= sim.stats.evaluations + wrong_early
 
 
 def test_the_adaptive_policy_is_not_rendered_ahead():
