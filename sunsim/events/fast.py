@@ -44,6 +44,7 @@ import numpy as np
 
 from sunsim.events.fast_check import SEG, check_segments, n_segments
 from sunsim.events.pixel import SAFETY
+from sunsim.events.prefetch import prefetch
 from sunsim.events.rng import uniform_scalar
 from sunsim.events.substeps import substep_end
 
@@ -142,6 +143,80 @@ def _safe(lf, l_in, hp, ref, rel, con, coff, tau, inv_tau_hp, sat, t1):
     return t1 + SAFETY * min(ref + con - s, s - (ref - coff)) / rate
 
 
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _next_visit(changed, seg_next, t1, sg, stop):
+    """The first segment from ``sg`` (before ``stop``) to visit at ``t1``: changed, or due."""
+    while sg < stop and not changed[sg] and seg_next[sg] > t1:
+        sg += 1
+    return sg
+
+
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _candidates(e1, e_held, t_due, e_lo, e_hi, b, w, band, full, t1, tol, esat, edark, c_new, cand):
+    """Pass A of :func:`process_step` (branch-free) over pixels b..b+w−1: the new input
+    ``c_new`` each pixel takes and whether it is a candidate for an update (``cand``). Reads
+    only, so it may run a segment ahead of the updates."""
+    vh = e_held[b:b + w]
+    vd = t_due[b:b + w]
+    if band:
+        ve = e1[b:b + w]
+        vlo = e_lo[b:b + w]
+        vhi = e_hi[b:b + w]
+        for j in range(w):
+            ch = vh[j]
+            cn = min(ve[j], esat) + np.float32(0.0)
+            satch = (cn >= esat) != (ch >= esat)
+            outside = (cn < vlo[j]) | (cn > vhi[j]) | satch
+            due = vd[j] <= t1
+            moved = outside | (due & ((abs(cn - ch) > tol * (ch + edark)) | satch))
+            c_new[j] = cn if moved else ch
+            cand[j] = outside | due
+    elif full:
+        ve = e1[b:b + w]
+        for j in range(w):
+            ch = vh[j]
+            cn = min(ve[j], esat) + np.float32(0.0)  # folds -0.0 to +0.0
+            moved = (abs(cn - ch) > tol * (ch + edark)) | ((cn >= esat) != (ch >= esat))  # saturation is never deferred
+            c_new[j] = cn if moved else ch
+            cand[j] = moved | (vd[j] <= t1)
+    else:
+        for j in range(w):
+            c_new[j] = vh[j]
+            cand[j] = vd[j] <= t1
+
+
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _prefetch_segment(rflat, ncol, e_prev, t_safe, b, w, cand, ramp_prev):
+    """Start loading what the updates of pixels b..b+w−1 will read: each candidate's state record
+    (its first, middle and last column: every cache line of the row) and the segment's
+    ``t_safe`` (and ``e_prev`` when the ramps start there)."""
+    for j in range(w):
+        if cand[j]:
+            q = (b + j) * ncol
+            prefetch(rflat, q)
+            prefetch(rflat, q + ncol // 2)
+            prefetch(rflat, q + ncol - 1)
+    for k in range(0, w, 8):
+        prefetch(t_safe, b + k)
+    if ramp_prev:
+        for k in range(0, w, 16):
+            prefetch(e_prev, b + k)
+
+
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _prefetch_inputs(e1, e_held, t_due, e_lo, e_hi, b, band):
+    """Start loading what :func:`_candidates` reads of the segment starting at pixel ``b``."""
+    n = min(b + SEG, e1.size)
+    for i in range(b, n, 16):  # float32: 16 per 64-byte line
+        prefetch(e1, i)
+        prefetch(e_held, i)
+        if band:
+            prefetch(e_lo, i)
+            prefetch(e_hi, i)
+    for i in range(b, n, 8):
+        prefetch(t_due, i)
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, prm, width, height,
                  changed, seg_next, seg_safe, ox, oy, ot, op, n, seg_start, stats, sub_dlog, sub_dt,
@@ -197,8 +272,8 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     csat = np.float64(esat) * gain + dark
     lsat = math.log(csat)
     esat_below = np.float32(np.float64(esat) * (1.0 - 2.0 ** -24))  # the float32 just below E_sat
-    c_new = np.empty(SEG, np.float32)
-    cand = np.empty(SEG, np.bool_)
+    c_new2 = np.empty((2, SEG), np.float32)  # this segment's and the next one's new inputs and candidates
+    cand2 = np.empty((2, SEG), np.bool_)
     due_row = t_due
     due_i = t_due.view(np.int64)
     safe_i = t_safe.view(np.int64)
@@ -207,44 +282,37 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     safe_seg_i = seg_safe.view(np.int64)
     band = defer_dlog > 0.0 and tol > 0.0  # deferral bands (a static tolerance is on)
     ramp_prev = defer_dlog > 0.0  # ramps start at the previous frame (deferred inputs were not held)
-    for sg in range(seg_start, seg_stop):
-        full = changed[sg]
-        if not full and seg_next[sg] > t1:
-            continue
+    rflat = rec.reshape(-1)  # the records flat, for prefetching their cache lines
+    ncol = rec.shape[1]
+    cs = 0  # the buffer slot holding this segment's candidates
+    pre = -1  # the segment whose candidates were found ahead (in slot cs)
+    sg = _next_visit(changed, seg_next, t1, seg_start, seg_stop)
+    while sg < seg_stop:
         if cap - n < SEG * PIXEL_MAX:
             return n, sg, 0
         y = sg // nsx
         x0 = (sg - y * nsx) * SEG
         b = y * width + x0
         w = min(SEG, width - x0)
-        # pass A (branch-free): new inputs and candidates
-        vh = e_held[b:b + w]
-        vd = due_row[b:b + w]
-        if band:
-            ve = e1[b:b + w]
-            vlo = e_lo[b:b + w]
-            vhi = e_hi[b:b + w]
-            for j in range(w):
-                ch = vh[j]
-                cn = min(ve[j], esat) + np.float32(0.0)
-                satch = (cn >= esat) != (ch >= esat)
-                outside = (cn < vlo[j]) | (cn > vhi[j]) | satch
-                due = vd[j] <= t1
-                moved = outside | (due & ((abs(cn - ch) > tol * (ch + edark)) | satch))
-                c_new[j] = cn if moved else ch
-                cand[j] = outside | due
-        elif full:
-            ve = e1[b:b + w]
-            for j in range(w):
-                ch = vh[j]
-                cn = min(ve[j], esat) + np.float32(0.0)  # folds -0.0 to +0.0
-                moved = (abs(cn - ch) > tol * (ch + edark)) | ((cn >= esat) != (ch >= esat))  # saturation is never deferred
-                c_new[j] = cn if moved else ch
-                cand[j] = moved | (vd[j] <= t1)
-        else:
-            for j in range(w):
-                c_new[j] = vh[j]
-                cand[j] = vd[j] <= t1
+        c_new = c_new2[cs]
+        cand = cand2[cs]
+        if pre != sg:  # pass A (branch-free): new inputs and candidates
+            _candidates(e1, e_held, due_row, e_lo, e_hi, b, w, band, changed[sg], t1, tol, esat, edark, c_new, cand)
+        # the next segment's candidates now, and their records fetched while this one's update
+        # (a miss to memory per candidate otherwise: ~a quarter of the step's time)
+        nxt = _next_visit(changed, seg_next, t1, sg + 1, seg_stop)
+        if nxt < seg_stop:
+            yn = nxt // nsx
+            bn = yn * width + (nxt - yn * nsx) * SEG
+            wn = min(SEG, width - (nxt - yn * nsx) * SEG)
+            _candidates(e1, e_held, due_row, e_lo, e_hi, bn, wn, band, changed[nxt], t1, tol, esat, edark,
+                        c_new2[1 - cs], cand2[1 - cs])
+            _prefetch_segment(rflat, ncol, e_prev, t_safe, bn, wn, cand2[1 - cs], ramp_prev)
+            pre = nxt
+            nx2 = _next_visit(changed, seg_next, t1, nxt + 1, seg_stop)
+            if nx2 < seg_stop:  # and the inputs of the segment after it, for its pass A
+                y2 = nx2 // nsx
+                _prefetch_inputs(e1, e_held, due_row, e_lo, e_hi, y2 * width + (nx2 - y2 * nsx) * SEG, band)
         # pass B: update the candidates
         for j in range(w):
             if cand[j]:
@@ -479,6 +547,8 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
             m_safe = v if v < m_safe else m_safe
         next_i[sg] = m_due
         safe_seg_i[sg] = m_safe
+        cs = 1 - cs
+        sg = nxt
     return n, seg_stop, 0
 
 
