@@ -552,7 +552,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     return n, seg_stop, 0
 
 
-@nb.njit(cache=True, nogil=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")  # holds the GIL: ~20 µs, less than waiting to take it back
 def chunk_bounds(changed, seg_next, t1, chunks, min_work):
     """Segment bounds [0, …, n] (int64) cutting the segments to visit at ``t1`` [s] (``changed``,
     or ``seg_next`` ≤ t1) into at most ``chunks`` runs of equal numbers to visit, each at least
