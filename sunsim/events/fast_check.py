@@ -142,13 +142,14 @@ def _segment_ratio_band(e1, e_lo, e_hi, e_prev, esat, edark, i0, i1):
 
 
 @nb.njit(cache=True, nogil=True, fastmath=True)
-def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, y_lo, y_hi, changed, ratio):
+def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, y_lo, y_hi, changed, ratio, e_copy):
     """Flag segments where some clipped input leaves its pixel's deferral band [e_lo, e_hi]
     (a branch-free count per segment, vectorised over full segments; the bands hold saturation:
     a saturated pixel's starts at E_sat, an unsaturated one's ends below it, so entering or
     leaving saturation leaves the band, and the held input is not needed); ``ratio[0]`` receives the largest |Δc|/(min(c) + E_dark) of those pixels from the
     previous frame, computed in flagged segments while in cache. Rows [``y_lo``, ``y_hi``) only
-    (two calls on disjoint rows may run on two threads)."""
+    (two calls on disjoint rows may run on two threads). The frame is copied into ``e_copy`` on
+    the way (the next step's previous frame, without a pass of its own)."""
     nsx = (width + SEG - 1) // SEG
     full = width // SEG
     one = np.float32(1.0)
@@ -162,12 +163,16 @@ def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, y_lo, y_hi, changed, 
                 ve = e1[b:b + SEG]
                 vlo = e_lo[b:b + SEG]
                 vhi = e_hi[b:b + SEG]
+                vc = e_copy[b:b + SEG]
                 for j in range(SEG):
-                    c1 = min(ve[j], esat)
+                    v = ve[j]
+                    vc[j] = v
+                    c1 = min(v, esat)
                     out = (c1 < vlo[j]) | (c1 > vhi[j])
                     acc += one if out else zero
             else:
                 for i in range(b, row + width):
+                    e_copy[i] = e1[i]
                     c1 = min(e1[i], esat)
                     out = (c1 < e_lo[i]) | (c1 > e_hi[i])
                     acc += one if out else zero
@@ -178,7 +183,7 @@ def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, y_lo, y_hi, changed, 
 
 
 def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=None, e_hi=None, e_prev=None,
-                   share=None, chunks=2):
+                   share=None, chunks=2, e_copy=None):
     """Flag changed segments (bool, in place) and return the largest relative input change.
 
     ``tol == 0``: exact (any bit of the clipped float32 input differs); otherwise a pixel counts
@@ -188,22 +193,27 @@ def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=No
     (with bands: from the previous frame ``e_prev``, where their ramps start — the change a
     step's ramp must follow). With bands and ``share`` (a callable running a list of jobs on two
     threads, :meth:`sunsim.events.model.PixelArray._share`), the rows are checked in ``chunks``
-    blocks shared between the threads (the same flags and ratio).
+    blocks shared between the threads (the same flags and ratio). With bands, ``e_copy`` (float32,
+    the frame's size) receives a copy of ``e1``; returns (ratio, copied): whether it did.
     Raises ValueError for NaN or negative irradiance (checked in the exact pass only).
     """
     ratio = np.zeros(1, np.float32)
+    copied = False
     if tol == 0:
         if _flag_exact(e1, e_held, np.float32(esat).view(np.uint32), esat, edark, width, height, changed, ratio) and _bad_input(e1):
             raise ValueError("irradiance must be >= 0 and not NaN")
     elif e_lo is not None:
+        copied = e_copy is not None
+        if not copied:
+            e_copy = np.empty_like(e1)
         if share is None:
-            _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, 0, height, changed, ratio)
+            _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, 0, height, changed, ratio, e_copy)
         else:
             rows = [height * k // chunks for k in range(chunks + 1)]
             parts = np.zeros(chunks, np.float32)
             share([lambda _bufs, k=k: _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, rows[k], rows[k + 1],
-                                                 changed, parts[k:k + 1]) for k in range(chunks)])
+                                                 changed, parts[k:k + 1], e_copy) for k in range(chunks)])
             ratio[0] = parts.max()
     else:
         _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio)
-    return float(ratio[0])
+    return float(ratio[0]), copied

@@ -146,6 +146,8 @@ class PixelArray:
             self._e_lo = self.state.e_held.copy()
             self._e_hi = self.state.e_held.copy()
             self._e_prev = self._flat(e0_w_m2).copy()
+            self._e_next = np.empty_like(self._e_prev)  # the band check's copy of the frame it checks
+            self._copied = False
         if self.backend == "cuda":
             self._gpu.upload()
 
@@ -164,11 +166,12 @@ class PixelArray:
         e1 = self._flat(e1_w_m2)
         p = self.params
         bands = self._bands_on()
-        mr = check_segments(e1, st.e_held, self._esat32, self._edark32, np.float32(self.static_tolerance),
-                            p.width, p.height, self._changed, self._e_lo if bands else None,
-                            self._e_hi if bands else None, self._e_prev if bands else None,
-                            share=self._share if self.threads > 1 and p.n_pixels >= SPLIT_MIN_PIXELS else None,
-                            chunks=SPLIT_CHUNKS)
+        mr, self._copied = check_segments(
+            e1, st.e_held, self._esat32, self._edark32, np.float32(self.static_tolerance), p.width, p.height,
+            self._changed, self._e_lo if bands else None, self._e_hi if bands else None,
+            self._e_prev if bands else None,
+            share=self._share if self.threads > 1 and p.n_pixels >= SPLIT_MIN_PIXELS else None,
+            chunks=SPLIT_CHUNKS, e_copy=self._e_next if bands else None)
         self._checked = True
         return float(mr)
 
@@ -289,8 +292,11 @@ class PixelArray:
         st.t = t1
         self.substeps += int(stats[4])
         self._checked = False
-        if self.defer_dlog > 0:
-            np.copyto(self._e_prev, e1)  # the ramps of the next step start at this frame
+        if self.defer_dlog > 0:  # the ramps of the next step start at this frame
+            if self._copied:  # the band check copied it on its way through
+                self._e_prev, self._e_next = self._e_next, self._e_prev
+            else:
+                np.copyto(self._e_prev, e1)
         n = cols[0].size
         events = np.empty(n, dtype=EVENT_DTYPE)
         if n:

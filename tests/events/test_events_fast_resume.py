@@ -48,3 +48,29 @@ def test_resuming_after_every_emitting_segment_changes_nothing():
     for name in ("record", "e_held", "t_due", "t_safe"):
         assert np.array_equal(getattr(s1.pixels.state, name), getattr(s2.pixels.state, name)), name
     assert np.array_equal(s1.pixels._seg_next, s2.pixels._seg_next)
+
+
+def test_the_previous_frame_is_the_one_last_stepped():
+    """With deferral bands the ramps of a step start at the previous frame (``_e_prev``). The band
+    check copies the frame it checks on its way through and the step swaps that copy in; an exact
+    check (static tolerance 0) leaves it to a copy. Either way, after each step ``_e_prev`` holds
+    the frame just stepped, also when a proposal was checked and dropped before it, and a frame
+    the caller changes afterwards does not leak into it."""
+    from sunsim.events import PixelArray
+
+    p = PixelParams.nominal(96, 40)
+    rng = np.random.default_rng(5)
+    base = rng.uniform(50.0, 500.0, (40, 96)).astype(np.float32)
+    arr = PixelArray(p, seed=2, threads=1, static_tolerance=2e-3, defer_dlog=0.1, sub_dlog=0.1, sub_dt=2e-4)
+    arr.reset(base, 0.0)
+    buf = base.copy()
+    for k in range(1, 9):
+        if k % 3 == 0:  # a proposal checked and dropped (as a rejected step is)
+            arr.check(base * np.float32(1.5))
+        arr.static_tolerance = 0.0 if k == 8 else 2e-3  # the run's last step is exact
+        buf[:] = base * np.float32(1.0 + 0.04 * k) + rng.uniform(0, 2, base.shape).astype(np.float32)
+        want = buf.reshape(-1).copy()
+        arr.check(buf)
+        arr.step(buf, k * 1e-3, checked=True)
+        buf[:] = -1.0  # the caller reuses its buffer
+        assert np.array_equal(arr._e_prev, want), k
