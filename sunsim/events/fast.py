@@ -286,6 +286,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     ncol = rec.shape[1]
     cs = 0  # the buffer slot holding this segment's candidates
     pre = -1  # the segment whose candidates were found ahead (in slot cs)
+    after = -1  # the visited segment after the next one, once found
     sg = _next_visit(changed, seg_next, t1, seg_start, seg_stop)
     while sg < seg_stop:
         if cap - n < SEG * PIXEL_MAX:
@@ -300,7 +301,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
             _candidates(e1, e_held, due_row, e_lo, e_hi, b, w, band, changed[sg], t1, tol, esat, edark, c_new, cand)
         # the next segment's candidates now, and their records fetched while this one's update
         # (a miss to memory per candidate otherwise: ~a quarter of the step's time)
-        nxt = _next_visit(changed, seg_next, t1, sg + 1, seg_stop)
+        nxt = after if after > sg else _next_visit(changed, seg_next, t1, sg + 1, seg_stop)
         if nxt < seg_stop:
             yn = nxt // nsx
             bn = yn * width + (nxt - yn * nsx) * SEG
@@ -309,10 +310,10 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                         c_new2[1 - cs], cand2[1 - cs])
             _prefetch_segment(rflat, ncol, e_prev, t_safe, bn, wn, cand2[1 - cs], ramp_prev)
             pre = nxt
-            nx2 = _next_visit(changed, seg_next, t1, nxt + 1, seg_stop)
-            if nx2 < seg_stop:  # and the inputs of the segment after it, for its pass A
-                y2 = nx2 // nsx
-                _prefetch_inputs(e1, e_held, due_row, e_lo, e_hi, y2 * width + (nx2 - y2 * nsx) * SEG, band)
+            after = _next_visit(changed, seg_next, t1, nxt + 1, seg_stop)
+            if after < seg_stop:  # and the inputs of the segment after it, for its pass A
+                y2 = after // nsx
+                _prefetch_inputs(e1, e_held, due_row, e_lo, e_hi, y2 * width + (after - y2 * nsx) * SEG, band)
         # pass B: update the candidates
         for j in range(w):
             if cand[j]:

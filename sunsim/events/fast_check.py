@@ -194,18 +194,16 @@ def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=No
     step's ramp must follow). With bands and ``share`` (a callable running a list of jobs on two
     threads, :meth:`sunsim.events.model.PixelArray._share`), the rows are checked in ``chunks``
     blocks shared between the threads (the same flags and ratio). With bands, ``e_copy`` (float32,
-    the frame's size) receives a copy of ``e1``; returns (ratio, copied): whether it did.
+    the frame's size; required) receives a copy of ``e1`` on the way.
     Raises ValueError for NaN or negative irradiance (checked in the exact pass only).
     """
     ratio = np.zeros(1, np.float32)
-    copied = False
     if tol == 0:
         if _flag_exact(e1, e_held, np.float32(esat).view(np.uint32), esat, edark, width, height, changed, ratio) and _bad_input(e1):
             raise ValueError("irradiance must be >= 0 and not NaN")
     elif e_lo is not None:
-        copied = e_copy is not None
-        if not copied:
-            e_copy = np.empty_like(e1)
+        if e_copy is None:
+            raise ValueError("the band check needs e_copy, the buffer it copies the frame into")
         if share is None:
             _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, 0, height, changed, ratio, e_copy)
         else:
@@ -216,4 +214,4 @@ def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=No
             ratio[0] = parts.max()
     else:
         _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio)
-    return float(ratio[0]), copied
+    return float(ratio[0])

@@ -125,7 +125,7 @@ class GpuStepper:
         np.copyto(arr._seg_next, self._get(d["seg_next"]))
         np.copyto(arr._seg_safe, self._get(d["seg_safe"]))
         if ramp_prev:
-            np.copyto(arr._e_prev, e1)
+            arr._keep_previous(e1)
             self._put(d["e_prev"], e1)
         st.t = t1
         arr._checked = False

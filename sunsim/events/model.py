@@ -166,12 +166,13 @@ class PixelArray:
         e1 = self._flat(e1_w_m2)
         p = self.params
         bands = self._bands_on()
-        mr, self._copied = check_segments(
+        mr = check_segments(
             e1, st.e_held, self._esat32, self._edark32, np.float32(self.static_tolerance), p.width, p.height,
             self._changed, self._e_lo if bands else None, self._e_hi if bands else None,
             self._e_prev if bands else None,
             share=self._share if self.threads > 1 and p.n_pixels >= SPLIT_MIN_PIXELS else None,
             chunks=SPLIT_CHUNKS, e_copy=self._e_next if bands else None)
+        self._copied = bands  # the band check copied the frame into _e_next
         self._checked = True
         return float(mr)
 
@@ -292,17 +293,22 @@ class PixelArray:
         st.t = t1
         self.substeps += int(stats[4])
         self._checked = False
-        if self.defer_dlog > 0:  # the ramps of the next step start at this frame
-            if self._copied:  # the band check copied it on its way through
-                self._e_prev, self._e_next = self._e_next, self._e_prev
-            else:
-                np.copyto(self._e_prev, e1)
+        if self.defer_dlog > 0:
+            self._keep_previous(e1)
         n = cols[0].size
         events = np.empty(n, dtype=EVENT_DTYPE)
         if n:
             pack_sorted(*cols, n, events)
         out = StepStats(int(stats[0]), int(stats[1]), float(stats[2]), float(self._seg_safe.min()), int(stats[3]))
         return events, out
+
+    def _keep_previous(self, e1: np.ndarray) -> None:
+        """Make ``e1``, the frame just stepped (flat), the previous frame where the next step's
+        ramps start: the band check's copy of it swapped in, or else a copy."""
+        if self._copied:
+            self._e_prev, self._e_next = self._e_next, self._e_prev
+        else:
+            np.copyto(self._e_prev, e1)
 
     def _split_bounds(self, t1: float) -> list[int] | None:
         """Segment bounds [0, …, n] cutting this step's work (the segments to visit: changed, or
