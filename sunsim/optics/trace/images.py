@@ -251,8 +251,9 @@ def _upsample2_finish(out, fine, have_fine, coarse, margin):
             h0, h1 = _row_pair(coarse, j0s[y], i0s, b0s, b1s, lo, hi, h0, h1, held)
             a0, a1 = a0s[y], a1s[y]
             i_lo, i_hi = lo - m, hi - m
-        else:
+        else:  # the coarse level adds nothing on this row
             i_lo = i_hi = ww
+            a0 = a1 = 0.0
         # slices, so that the loops index from 0 and vectorise (an offset index did not)
         mid, fmid = orow[i_lo:i_hi], frow[i_lo:i_hi]
         g0, g1 = h0[i_lo + m:i_hi + m], h1[i_lo + m:i_hi + m]
