@@ -17,6 +17,7 @@ from sunsim.events import (
     filter_hot_pixels,
 )
 from sunsim.events.readout import delay_times, drop_mask
+from sunsim.events.stream.hot_pixels import _window_bounds, detect_hot_pixels
 
 
 def _synthetic_stream(rng, w=64, h=32, t_end_us=3_000_000):
@@ -122,3 +123,49 @@ def test_simulator_applies_the_readout_limit():
     assert sim.stats.readout_dropped > 0
     per_ms = np.bincount((ev["t"] // 1000).astype(int))
     assert per_ms.max() <= 200
+
+
+def _reference_filter(ev, w, h, cfg, mask=None):
+    """The hot-pixel rule written out plainly: the window index of every event, one window at a time."""
+    mask = np.zeros((h, w), bool) if mask is None else mask.copy()
+    if not ev.size:
+        return ev, mask
+    win = np.floor(ev["t"] / (cfg.window * 1e6)).astype(np.int64)
+    kept = []
+    for k in np.unique(win):
+        part = ev[win == k]
+        counts = np.zeros((h, w), np.int64)
+        np.add.at(counts, (part["y"].astype(np.int64), part["x"].astype(np.int64)), 1)
+        mask |= detect_hot_pixels(counts, cfg.window, cfg)
+        kept.append(part[~mask[part["y"], part["x"]]])
+    return np.concatenate(kept), mask
+
+
+@pytest.mark.parametrize("window", [1.0, 0.3, 1 / 3, 0.0523457])
+def test_windows_and_buffering_give_the_plain_rule(window):
+    """Windows that are not whole µs (their boundaries are found by search, not per event), and the
+    online filter's chunk buffering (empty chunks, no ``now_us``), against the rule written out."""
+    ev, w, h = _synthetic_stream(np.random.default_rng(3))
+    cfg = HotPixelFilterConfig(window=window)
+    ref, ref_mask = _reference_filter(ev, w, h, cfg)
+    assert 0 < ref.size < ev.size
+    got, mask = filter_hot_pixels(ev, w, h, cfg)
+    assert np.array_equal(got, ref) and np.array_equal(mask, ref_mask)
+    # the window runs found by search are those of the index of every event, also for events
+    # on or next to a boundary (k·window rounded both ways, ±1 µs) and windows with no events
+    win_us = window * 1e6
+    k = np.arange(1, 30)
+    t = np.sort(np.r_[ev["t"][::97], np.floor(k * win_us), np.ceil(k * win_us), np.floor(k * win_us) - 1,
+                      np.ceil(k * win_us) + 1, np.full(3, 40 * win_us + 7)].astype(np.int64))
+    idx = np.floor(t / win_us)
+    assert np.array_equal(_window_bounds(t, win_us), np.flatnonzero(np.r_[True, idx[1:] != idx[:-1], True]))
+    online = OnlineHotPixelFilter(w, h, cfg)
+    cuts = np.sort(np.random.default_rng(4).integers(0, ev.size, 40))
+    cuts = np.sort(np.r_[0, cuts, cuts[:5], ev.size])  # some chunks empty
+    out = []
+    for i, (a, b) in enumerate(zip(cuts[:-1], cuts[1:])):
+        now = None if i % 3 == 0 or b == a else float(ev["t"][b - 1])
+        out.append(online.push(ev[a:b], now_us=now))
+    out.append(online.flush())
+    assert np.array_equal(np.concatenate([o for o in out if o.size]), ref)
+    assert online.removed == ev.size - ref.size

@@ -40,7 +40,15 @@ class HotPixelFilterConfig:
 
 def event_counts(events: np.ndarray, width: int, height: int) -> np.ndarray:
     """Events per pixel, an (H, W) int64 array."""
-    flat = events["y"].astype(np.int64) * width + events["x"]
+    return _counts(_flat_pixels(events, width), width, height)
+
+
+def _flat_pixels(events: np.ndarray, width: int) -> np.ndarray:
+    """The events' flat pixel indices y·width + x (int64)."""
+    return events["y"].astype(np.int64) * width + events["x"]
+
+
+def _counts(flat: np.ndarray, width: int, height: int) -> np.ndarray:
     return np.bincount(flat, minlength=width * height).reshape(height, width)
 
 
@@ -52,9 +60,25 @@ def detect_hot_pixels(counts: np.ndarray, window_s: float, cfg: HotPixelFilterCo
     return (counts >= cfg.min_rate * window_s) & (counts >= cfg.neighbour_ratio * (busiest_neighbour + 1)) & (counts > 0)
 
 
-def remove_pixels(events: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """The events not at masked pixels (``mask`` (H, W) bool)."""
-    return events[~mask[events["y"], events["x"]]]
+def _window_bounds(t_us: np.ndarray, win_us: float) -> np.ndarray:
+    """Start indices of the runs of equal window index floor(t / ``win_us``) in sorted times
+    ``t_us`` [µs], and len(t_us) at the end. The window index is evaluated only at the first and
+    last event and around each boundary a search proposes, so the runs are exactly those of the
+    index computed for every event (the times are sorted, the index never decreases)."""
+    n = t_us.size
+    first, last = int(np.floor(t_us[0] / win_us)), int(np.floor(t_us[-1] / win_us))
+    bounds = [0]
+    for k in range(first + 1, last + 1):
+        i = int(np.searchsorted(t_us, k * win_us, side="left"))
+        # the first event whose index reaches k (the division may round across k·win_us)
+        while i > bounds[-1] and np.floor(t_us[i - 1] / win_us) >= k:
+            i -= 1
+        while i < n and np.floor(t_us[i] / win_us) < k:
+            i += 1
+        if i > bounds[-1]:
+            bounds.append(i)
+    bounds.append(n)
+    return np.asarray(bounds, dtype=np.int64)
 
 
 def filter_hot_pixels(events: np.ndarray, width: int, height: int, cfg: HotPixelFilterConfig = HotPixelFilterConfig(),
@@ -66,15 +90,13 @@ def filter_hot_pixels(events: np.ndarray, width: int, height: int, cfg: HotPixel
     mask = np.zeros((height, width), dtype=bool) if mask is None else mask.copy()
     if events.size == 0:
         return events, mask
-    win_us = cfg.window * 1e6
-    w = np.floor(events["t"] / win_us).astype(np.int64)
-    bounds = np.flatnonzero(np.r_[True, w[1:] != w[:-1], True])
+    bounds = _window_bounds(np.ascontiguousarray(events["t"]), cfg.window * 1e6)
+    flat = _flat_pixels(events, width)
     kept = []
     for a, b in zip(bounds[:-1], bounds[1:]):
-        part = events[a:b]
-        mask |= detect_hot_pixels(event_counts(part, width, height), cfg.window, cfg)
-        kept.append(remove_pixels(part, mask))
-    return np.concatenate(kept), mask
+        mask |= detect_hot_pixels(_counts(flat[a:b], width, height), cfg.window, cfg)
+        kept.append(events[a:b][~mask.reshape(-1)[flat[a:b]]])
+    return (kept[0] if len(kept) == 1 else np.concatenate(kept)), mask
 
 
 class OnlineHotPixelFilter:
@@ -84,7 +106,7 @@ class OnlineHotPixelFilter:
         self.width, self.height, self.cfg = width, height, cfg
         self.mask = np.zeros((height, width), dtype=bool)
         self.removed = 0
-        self._pending = np.zeros(0, dtype=EVENT_DTYPE)
+        self._pending: list[np.ndarray] = []  # the chunks not yet released, in time order
 
     @property
     def hot_pixels(self) -> np.ndarray:
@@ -96,21 +118,35 @@ class OnlineHotPixelFilter:
         """Add a chunk; return the filtered events of the windows completed by ``now_us`` [µs].
 
         ``now_us`` is the stream time up to which no earlier events can arrive (default: the last
-        event's time).
+        event's time). The chunks are kept as they come and joined once, when their window is
+        released (joining them at every push copied the buffered window again each time).
         """
-        self._pending = np.concatenate([self._pending, events]) if self._pending.size else events
-        if not self._pending.size:
-            return self._pending
-        now = float(self._pending["t"][-1]) if now_us is None else now_us
+        if events.size:
+            self._pending.append(events)
+        if not self._pending:
+            return np.zeros(0, dtype=EVENT_DTYPE)
+        now = float(self._pending[-1]["t"][-1]) if now_us is None else now_us
         win_us = self.cfg.window * 1e6
         done_before = np.floor(now / win_us) * win_us
-        split = int(np.searchsorted(self._pending["t"], done_before, side="left"))
-        ready, self._pending = self._pending[:split], self._pending[split:]
-        return self._filter(ready)
+        ready: list[np.ndarray] = []
+        while self._pending:
+            part = self._pending[0]
+            if part["t"][-1] < done_before:  # all of it is ready
+                ready.append(self._pending.pop(0))
+                continue
+            split = int(np.searchsorted(part["t"], done_before, side="left"))
+            if split:
+                ready.append(part[:split])
+                self._pending[0] = part[split:]
+            break
+        if not ready:
+            return np.zeros(0, dtype=EVENT_DTYPE)
+        return self._filter(ready[0] if len(ready) == 1 else np.concatenate(ready))
 
     def flush(self) -> np.ndarray:
         """Filter and return everything still buffered."""
-        ready, self._pending = self._pending, np.zeros(0, dtype=EVENT_DTYPE)
+        ready = np.concatenate(self._pending) if self._pending else np.zeros(0, dtype=EVENT_DTYPE)
+        self._pending = []
         return self._filter(ready)
 
     def _filter(self, ready: np.ndarray) -> np.ndarray:
