@@ -89,7 +89,7 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
         "steps_per_s": s.steps / wall, "renders_per_s": s.renders / wall,
         "ms_per_step_pixel": 1e3 * s.stage_s["pixel model"] / steps,
         "ms_per_render": 1e3 * s.optics_busy_s / max(s.renders, 1),
-        "optics_busy_s": s.optics_busy_s,
+        "optics_busy_s": s.optics_busy_s, "write_busy_s": s.write_busy_s,
         "pixels_visited": s.pixels_updated / (steps * s.n_pixels),
         "segments_flagged": s.segments_flagged / (steps * s.n_segments),
         "peak_rss_mib": peak, "_events": ev,
@@ -104,7 +104,7 @@ def cost_model(s, wall: float) -> dict:
         "optics_us_per_render": 1e6 * s.optics_busy_s / max(s.renders, 1),
         "pixel_us_per_step": 1e6 * st["pixel model"] / max(s.steps, 1),
         "pixel_ns_per_update": 1e9 * st["pixel model"] / max(s.pixels_updated, 1),
-        "writing_ns_per_event": 1e9 * st["writing"] / ev,
+        "writing_ns_per_event": 1e9 * s.write_busy_s / ev,
         "wall_us_per_event": 1e6 * wall / ev,
         "pixels_per_step": s.pixels_updated / max(s.steps, 1),
     }
@@ -143,7 +143,7 @@ def report(r: dict, console) -> None:
         f"  pixels  {st['pixel model']:6.2f} s  {r['steps']} steps ({r['steps_per_s']:.1f}/s, {r['ms_per_step_pixel']:.1f} ms each), "
         f"{r['rejected']} rejected proposals; per step {100 * r['pixels_visited']:.2f} % pixels updated, "
         f"{100 * r['segments_flagged']:.2f} % segments flagged, {r['substeps_per_update']:.2f} substeps per update\n"
-        f"  writing {st['writing']:6.2f} s")
+        f"  writing {st['writing']:6.2f} s  waited for the writer; it ran {r['write_busy_s']:.2f} s (on its own thread)")
     if r["cpu_by_thread_s"]:
         parts = ", ".join(f"{role} {r['cpu_by_thread_s'][role]:.2f} s ({what})" for role, what in ROLES)
         console.print(f"  CPU by thread: {parts}")

@@ -16,8 +16,9 @@ import threading
 import time
 from pathlib import Path
 
-ROLES = (("main", "pixel model, setup, writing"), ("render-ahead", "renderer"),
-         ("pixel helper", "second pixel thread"), ("drjit", "Dr.Jit workers: ray tracing"),
+ROLES = (("main", "pixel model, setup"), ("render-ahead", "renderer"),
+         ("pixel helper", "second pixel thread"), ("post", "readout limit, hot-pixel filter, HDF5 writer"),
+         ("drjit", "Dr.Jit workers: ray tracing"),
          ("other", "keyframe path-image pool and the rest"))
 
 
@@ -28,6 +29,8 @@ def _role(name: str) -> str:
         return "render-ahead"
     if name.startswith("sunsim-pixels"):
         return "pixel helper"
+    if name.startswith(("sunsim-finish", "sunsim-writer")):
+        return "post"
     if name.startswith("nt "):  # Dr.Jit's nanothread pool
         return "drjit"
     return "other"

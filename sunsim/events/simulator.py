@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -218,6 +219,10 @@ class EventSimulator:
     pixel_threads:
         1, or 2 to split the fast path's change check and pixel updates over two threads
         (:class:`~sunsim.events.model.PixelArray` ``threads``; the events are the same).
+    finish_ahead:
+        Apply the readout limit and the hot-pixel filter to each chunk on a thread of their own
+        while the next chunk is simulated (each chunk is then yielded once the next one is
+        done; the events are the same). Off: each chunk is finished and yielded in turn.
     """
 
     def __init__(
@@ -237,6 +242,7 @@ class EventSimulator:
         record_steps: bool = False,
         render_ahead: bool = True,
         pixel_threads: int = 1,
+        finish_ahead: bool = True,
     ):
         if not (0 <= t_start < t_end):
             raise ValueError(f"need 0 <= t_start < t_end, got {t_start}, {t_end}")
@@ -254,6 +260,7 @@ class EventSimulator:
         cfg = HotPixelFilterConfig() if hot_pixel_filter is True else (hot_pixel_filter or None)
         self.hot_filter = OnlineHotPixelFilter(params.width, params.height, cfg) if cfg else None
         self.record_steps = record_steps
+        self.finish_ahead = bool(finish_ahead)
         prefetch = getattr(irradiance, "prefetch", None)
         self._prefetch = prefetch if render_ahead and isinstance(policy, (FrameSteps, FixedSteps)) else None
         self.stats = SimStats()
@@ -282,29 +289,53 @@ class EventSimulator:
             arr.close()  # the fast path's second thread, if any (a later run starts it again)
 
     def _chunks(self, t: float, dt: float, n_chunks: int) -> Iterator[np.ndarray]:
-        pol, arr, st = self.policy, self.pixels, self.stats
-        for c in range(n_chunks):
-            t_chunk_end = min(self.t_end, self.t_start + (c + 1) * self.chunk)
-            parts = []
-            while t < t_chunk_end - 1e-12:
-                t1, e1, dlog = self._propose(t, dt, t_chunk_end)
-                if self._prefetch is not None and t1 < self.t_end:
-                    self._prefetch(*self._next_proposals(t, t1, dlog, t_chunk_end, c))
-                ev, s = arr.step(e1, t1, checked=True)
-                st.steps += 1
-                st.pixel_events += len(ev)
-                st.pixels_updated += s.pixels_updated
-                flags = getattr(arr, "_changed", None)
-                if flags is not None:
-                    st.segments_flagged += int(np.count_nonzero(flags))
-                    st.substeps = arr.substeps
-                if self.record_steps:
-                    st.step_lengths.append(t1 - t)
-                if len(ev):
-                    parts.append(ev)
-                dt = self._next_dt(t1 - t, dlog, s.ds_fire, s.n_signal)
-                t = t1
-            yield self._finish(parts, t_chunk_end, last=c == n_chunks - 1)
+        # The readout limit and the hot-pixel filter of chunk c run on a thread of their own while
+        # chunk c + 1 is simulated (they hold state of their own only, in chunk order): chunk c
+        # comes out when chunk c + 1 is done.
+        post = ThreadPoolExecutor(1, thread_name_prefix="sunsim-finish") if self.finish_ahead and n_chunks > 1 else None
+        pending: Future | None = None
+        try:
+            for c in range(n_chunks):
+                t, dt, parts = self._chunk(c, t, dt)
+                args = (parts, min(self.t_end, self.t_start + (c + 1) * self.chunk), c == n_chunks - 1)
+                if post is None:
+                    yield self._finish(*args)
+                    continue
+                done, pending = pending, post.submit(self._finish, *args)
+                if done is not None:
+                    yield done.result()
+            if pending is not None:
+                done, pending = pending, None
+                yield done.result()
+        finally:
+            if post is not None:
+                post.shutdown(wait=True, cancel_futures=True)
+
+    def _chunk(self, c: int, t: float, dt: float) -> tuple[float, float, list[np.ndarray]]:
+        """Advance the pixels from ``t`` [s] to the end of chunk ``c`` (next step proposed with
+        length ``dt`` [s]); returns (t, dt, the chunk's pixel events) for the next chunk."""
+        arr, st = self.pixels, self.stats
+        t_chunk_end = min(self.t_end, self.t_start + (c + 1) * self.chunk)
+        parts = []
+        while t < t_chunk_end - 1e-12:
+            t1, e1, dlog = self._propose(t, dt, t_chunk_end)
+            if self._prefetch is not None and t1 < self.t_end:
+                self._prefetch(*self._next_proposals(t, t1, dlog, t_chunk_end, c))
+            ev, s = arr.step(e1, t1, checked=True)
+            st.steps += 1
+            st.pixel_events += len(ev)
+            st.pixels_updated += s.pixels_updated
+            flags = getattr(arr, "_changed", None)
+            if flags is not None:
+                st.segments_flagged += int(np.count_nonzero(flags))
+                st.substeps = arr.substeps
+            if self.record_steps:
+                st.step_lengths.append(t1 - t)
+            if len(ev):
+                parts.append(ev)
+            dt = self._next_dt(t1 - t, dlog, s.ds_fire, s.n_signal)
+            t = t1
+        return t, dt, parts
 
     def events(self) -> np.ndarray:
         """Run to the end and return all events in one array."""

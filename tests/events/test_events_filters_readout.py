@@ -169,3 +169,21 @@ def test_windows_and_buffering_give_the_plain_rule(window):
     out.append(online.flush())
     assert np.array_equal(np.concatenate([o for o in out if o.size]), ref)
     assert online.removed == ev.size - ref.size
+
+
+def test_finishing_chunks_on_their_own_thread_changes_nothing():
+    """The readout limit and hot-pixel filter of a chunk run beside the next chunk's simulation
+    (``finish_ahead``, the default): the same chunks, in order, and the same counters."""
+    w, h = 64, 48
+    p = PixelParams.nominal(w, h, hot_pixel_fraction=3e-3, hot_rate_min=200.0, hot_rate_max=400.0, leak_rate=0.5,
+                            max_event_rate=2e5)
+    spot = MovingSpot((h, w), 10.0, 12.0, 100.0, 0.0, 5.0, 1.0, 5e5, 1e-2)
+    runs = [EventSimulator(spot, p, 0.5, seed=2, chunk=0.05, hot_pixel_filter=HotPixelFilterConfig(window=0.1),
+                           finish_ahead=ahead) for ahead in (True, False)]
+    chunks = [list(r.run()) for r in runs]
+    assert len(chunks[0]) == len(chunks[1]) == runs[0].n_chunks == 10
+    assert all(np.array_equal(a, b) for a, b in zip(*chunks))
+    assert sum(c.size for c in chunks[0]) > 1000
+    a, b = runs[0].stats, runs[1].stats
+    assert a.hot_pixel_removed == b.hot_pixel_removed > 0
+    assert a.readout_dropped == b.readout_dropped and a.steps == b.steps

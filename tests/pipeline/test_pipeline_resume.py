@@ -49,3 +49,16 @@ def test_resume_with_other_options_is_refused_and_the_same_run_completes(tmp_pat
     write(run(sunsim.load_scene(scene_path(1)), options=RunOptions(chunk=0.02), **ARGS), fresh)
     a, b = read_events(path), read_events(fresh)
     assert a.size == b.size and (a == b).all()
+
+
+def test_progress_follows_the_writes_in_order(tmp_path):
+    """The writer thread reports each chunk once it is in the file: simulated times in order, one
+    call per chunk, the last with the run's end and every event."""
+    calls = []
+    r = run(sunsim.load_scene(scene_path(1)), options=RunOptions(chunk=0.01), **ARGS)
+    s = write(r, tmp_path / "p.h5", progress=lambda t, n: calls.append((t, n)))
+    assert len(calls) == 4
+    ts, ns = zip(*calls)
+    assert list(ts) == sorted(ts) and ts[-1] == pytest.approx(ARGS["duration"])
+    assert list(ns) == sorted(ns) and ns[-1] == s.n_events == read_events(tmp_path / "p.h5").size > 0
+    assert s.write_busy_s > 0 and s.stage_s["writing"] >= 0
