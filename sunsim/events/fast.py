@@ -59,6 +59,10 @@ DEFER_HORIZON = 1.0
 """Longest time [s] a deferral band holds; a pixel's own horizon is shorter when its high-pass
 baseline is far from its input (the baseline's drift over the horizon may use at most a quarter
 of the gap to the nearer threshold). The pixel is then visited and gets a new band."""
+EXPM1_FLOOR = 40.0
+"""Beyond this a, expm1(−a) is −1.0 exactly (e^−a < 2^−54, half an ulp of 1; glibc returns −1.0
+from a ≈ 37.4 on, checked up to a = 1e300 in tests/events/test_events_fast_math.py): the photoreceptor
+filter's catch-up over a deferred pixel's held time (a = Δt / τ ≫ 1) skips the call, bit for bit."""
 
 (L_IN, L_F, HP, REF, REL, TN, RATE, T_LAST, C_ON, C_OFF, HOT, CTR, RAW) = range(13)
 """Columns of the state record (:data:`sunsim.events.pixel.RECORD_FIELDS`)."""
@@ -96,7 +100,7 @@ def _catch_up(lf, hp, l0, ch, gain, dark, tau_a, tau_b, tau_hp, dtc):
 def _cascade(lf0, b0, x0, x1, dt, inv_dt, tau, tau_h, em1h):
     """Scalar twin of :func:`sunsim.events.pixel.cascade_step` (same branches and operation order)."""
     a = dt / tau
-    em1 = math.expm1(-a)
+    em1 = -1.0 if a > EXPM1_FLOOR else math.expm1(-a)
     lf1 = x1 + (x1 - x0) * (em1 * (tau * inv_dt)) + (lf0 - x0) * (em1 + 1.0)
     z = dt / tau_h - a
     if abs(z) < 1.0:
@@ -117,7 +121,7 @@ def _band_ok(lf, hp, l_in, ref, con, coff, d, drift):
     lo = min(lf, l_in - d)
     hi = max(lf, l_in + d)
     dh = max(abs(lo - hp), abs(hi - hp)) * drift
-    return (lo - (hp + dh) > ref - coff) and (hi - (hp - dh) < ref + con)
+    return (lo - (hp + dh) > ref - coff) & (hi - (hp - dh) < ref + con)  # both tested: no branch
 
 
 @nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
@@ -508,10 +512,11 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                             d_ok, d_bad = 0.0, d
                             for _ in range(10):
                                 mid = 0.5 * (d_ok + d_bad)
-                                if _band_ok(lf, hp, l1, ref, c_on, c_off, mid, drift):
-                                    d_ok = mid
-                                else:
-                                    d_bad = mid
+                                # selects, not branches: the bisection is one dependent chain,
+                                # and its turns are unpredictable
+                                ok = _band_ok(lf, hp, l1, ref, c_on, c_off, mid, drift)
+                                d_ok = mid if ok else d_ok
+                                d_bad = d_bad if ok else mid
                             d = d_ok
                         d *= DEFER_SAFETY
                         if d > 0.0:

@@ -36,6 +36,8 @@ DEFER_SAFETY = 0.9
 """Deferral bands use this fraction of the provable no-event margin (as in :mod:`sunsim.events.fast`)."""
 DEFER_HORIZON = 1.0
 """Longest time [s] a deferral band holds (as in :mod:`sunsim.events.fast`)."""
+EXPM1_FLOOR = 40.0
+"""expm1(−a) is taken as −1.0 beyond this a (as in :mod:`sunsim.events.fast`: exactly so)."""
 
 (L_IN, L_F, HP, REF, REL, TN, RATE, T_LAST, C_ON, C_OFF, HOT, CTR, RAW) = range(13)
 """Columns of the state record (:data:`sunsim.events.pixel.RECORD_FIELDS`, then the raw slot)."""
@@ -85,7 +87,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
     def cascade(lf0, b0, x0, x1, dt, inv_dt, tau, tau_h, em1h):
         """Scalar twin of :func:`sunsim.events.pixel.cascade_step` (same branches and operation order)."""
         a = dt / tau
-        em1 = math.expm1(-a)
+        em1 = -1.0 if a > EXPM1_FLOOR else math.expm1(-a)
         lf1 = x1 + (x1 - x0) * (em1 * (tau * inv_dt)) + (lf0 - x0) * (em1 + 1.0)
         z = dt / tau_h - a
         if abs(z) < 1.0:
@@ -111,7 +113,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
         lo = mn(lf, l_in - d)
         hi = mx(lf, l_in + d)
         dh = mx(abs(lo - hp), abs(hi - hp)) * drift
-        return (lo - (hp + dh) > ref - coff) and (hi - (hp - dh) < ref + con)
+        return (lo - (hp + dh) > ref - coff) & (hi - (hp - dh) < ref + con)
 
     band_ok_c = jit(band_ok, True)
 
@@ -346,10 +348,9 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
                     d_ok, d_bad = 0.0, d
                     for _ in range(10):
                         mid = 0.5 * (d_ok + d_bad)
-                        if band_ok_c(lf, hp, l1, ref, c_on, c_off, mid, drift):
-                            d_ok = mid
-                        else:
-                            d_bad = mid
+                        ok = band_ok_c(lf, hp, l1, ref, c_on, c_off, mid, drift)
+                        d_ok = mid if ok else d_ok
+                        d_bad = d_bad if ok else mid
                     d = d_ok
                 d *= DEFER_SAFETY
                 if d > 0.0:

@@ -1,0 +1,61 @@
+"""Shortcuts of the fast path's arithmetic that must be exact: they change no bit of the result."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sunsim.events.model import numba_available
+
+pytestmark = pytest.mark.skipif(not numba_available(), reason="numba not installed")
+
+
+def test_expm1_is_minus_one_beyond_the_floor():
+    """``_cascade`` takes expm1(−a) = −1.0 for a > EXPM1_FLOOR without the call: the compiled
+    expm1 (the C library's) gives exactly that there, also just past the floor and for huge a."""
+    import numba as nb
+
+    from sunsim.events.fast import EXPM1_FLOOR
+
+    @nb.njit
+    def not_minus_one(a):
+        n = 0
+        for v in a:
+            n += math.expm1(-v) != -1.0
+        return n
+
+    rng = np.random.default_rng(0)
+    a = np.r_[np.nextafter(EXPM1_FLOOR, np.inf), rng.uniform(EXPM1_FLOOR, EXPM1_FLOOR + 5, 200_000),
+              np.geomspace(EXPM1_FLOOR, 1e300, 200_000), np.inf]
+    assert not_minus_one(a) == 0
+    # and the floor is not where it starts to matter: well below it the call is needed
+    assert not_minus_one(np.array([30.0, 36.0])) == 2
+
+
+def test_the_shortcut_cascade_matches_the_full_call_bit_for_bit():
+    import numba as nb
+
+    from sunsim.events.fast import _cascade
+
+    @nb.njit
+    def full(lf0, b0, x0, x1, dt, tau, tau_h):
+        a = dt / tau
+        em1 = math.expm1(-a)
+        em1h = math.expm1(-dt / tau_h)
+        lf1 = x1 + (x1 - x0) * (em1 * (tau * (1.0 / dt))) + (lf0 - x0) * (em1 + 1.0)
+        return lf1, em1h
+
+    @nb.njit
+    def short(lf0, b0, x0, x1, dt, tau, tau_h):
+        return _cascade(lf0, b0, x0, x1, dt, 1.0 / dt, tau, tau_h, math.expm1(-dt / tau_h))
+
+    rng = np.random.default_rng(1)
+    for _ in range(2000):
+        lf0, b0, x0, x1 = rng.normal(0, 3, 4)
+        dt = 10 ** rng.uniform(-5, -1)
+        tau = 10 ** rng.uniform(-7, -3)
+        lf_full, _ = full(lf0, b0, x0, x1, dt, tau, 15.9)
+        lf_short, _ = short(lf0, b0, x0, x1, dt, tau, 15.9)
+        assert lf_full == lf_short or (math.isnan(lf_full) and math.isnan(lf_short))
