@@ -228,7 +228,8 @@ class EventWriter:
             ev, self._skip = ev[drop:], self._skip - drop
         if ev.size == 0:
             return
-        if ev["t"][0] < self._last_t or (ev.size > 1 and bool((np.diff(ev["t"]) < 0).any())):
+        t = ev["t"]
+        if t[0] < self._last_t or (ev.size > 1 and bool((t[1:] < t[:-1]).any())):
             raise ValueError("events must be sorted by t across and within chunks")
         self._last_t = int(ev["t"][-1])
         c, pos = self.chunk_events, 0
@@ -415,7 +416,7 @@ def _checked(events: np.ndarray, width: int, height: int) -> np.ndarray:
         raise ValueError(f"events must be a structured array with fields x, y, t, p; got {names}")
     if events.dtype == EVENT_DTYPE:
         ev = events
-        if ev.size and not np.isin(ev["p"], (0, 1)).all():
+        if ev.size and int(ev["p"].view(np.uint8).max()) > 1:  # (no temporary of the chunk's size)
             raise ValueError("polarity must be 0 (OFF) or 1 (ON)")
     else:
         ev = as_events(events["x"], events["y"], events["t"], events["p"])

@@ -138,6 +138,18 @@ def test_bad_input_is_rejected(tmp_path):
         w.write(big)
     with pytest.raises(ValueError, match="fields"):
         w.write(np.zeros(3))
+    later = ev.copy()
+    later["t"] += int(ev["t"].max()) + 10
+    inside = later.copy()
+    inside["t"][[3, 4]] = inside["t"][[4, 3]] if inside["t"][3] != inside["t"][4] else (inside["t"][3] + 1, inside["t"][3])
+    with pytest.raises(ValueError, match="sorted"):  # unsorted within a chunk that starts in order
+        w.write(inside)
+    for bad in (2, -1):
+        wrong = later.copy()
+        wrong["p"][5] = bad
+        with pytest.raises(ValueError, match="polarity"):
+            w.write(wrong)
+    w.write(later)  # the chunk itself is fine
     w.abort()
     assert not (tmp_path / "bad.h5").exists() and not E.partial_path(tmp_path / "bad.h5").exists()
 

@@ -90,13 +90,38 @@ def filter_hot_pixels(events: np.ndarray, width: int, height: int, cfg: HotPixel
     mask = np.zeros((height, width), dtype=bool) if mask is None else mask.copy()
     if events.size == 0:
         return events, mask
-    bounds = _window_bounds(np.ascontiguousarray(events["t"]), cfg.window * 1e6)
-    flat = _flat_pixels(events, width)
-    kept = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        mask |= detect_hot_pixels(_counts(flat[a:b], width, height), cfg.window, cfg)
-        kept.append(events[a:b][~mask.reshape(-1)[flat[a:b]]])
+    kept = _filter_parts([events], width, height, cfg, mask)
     return (kept[0] if len(kept) == 1 else np.concatenate(kept)), mask
+
+
+def _filter_parts(parts: list[np.ndarray], width: int, height: int, cfg: HotPixelFilterConfig,
+                  mask: np.ndarray) -> list[np.ndarray]:
+    """The rule over consecutive time-sorted pieces of one stream, updating ``mask`` in place;
+    returns the kept events piece by piece. A window's counts are summed over its pieces, so no
+    window is ever joined into one array (the online filter's memory then holds the window's
+    events once, plus what it keeps)."""
+    win_us = cfg.window * 1e6
+    windows: list[tuple[int, list[np.ndarray]]] = []  # (window index, its pieces)
+    for part in parts:
+        if not part.size:
+            continue
+        t = np.ascontiguousarray(part["t"])
+        bounds = _window_bounds(t, win_us)
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            k = int(np.floor(t[a] / win_us))
+            if windows and windows[-1][0] == k:
+                windows[-1][1].append(part[a:b])
+            else:
+                windows.append((k, [part[a:b]]))
+    flat_mask = mask.reshape(-1)
+    kept = []
+    for _, pieces in windows:
+        counts = _counts(_flat_pixels(pieces[0], width), width, height)
+        for piece in pieces[1:]:
+            counts += _counts(_flat_pixels(piece, width), width, height)
+        mask |= detect_hot_pixels(counts, cfg.window, cfg)
+        kept.extend(piece[~flat_mask[_flat_pixels(piece, width)]] for piece in pieces)
+    return kept
 
 
 class OnlineHotPixelFilter:
@@ -118,8 +143,8 @@ class OnlineHotPixelFilter:
         """Add a chunk; return the filtered events of the windows completed by ``now_us`` [µs].
 
         ``now_us`` is the stream time up to which no earlier events can arrive (default: the last
-        event's time). The chunks are kept as they come and joined once, when their window is
-        released (joining them at every push copied the buffered window again each time).
+        event's time). The chunks are kept as they come; a released window's counts are summed
+        over its chunks and only the kept events are joined (memory holds the window once).
         """
         if events.size:
             self._pending.append(events)
@@ -139,19 +164,18 @@ class OnlineHotPixelFilter:
                 ready.append(part[:split])
                 self._pending[0] = part[split:]
             break
-        if not ready:
-            return np.zeros(0, dtype=EVENT_DTYPE)
-        return self._filter(ready[0] if len(ready) == 1 else np.concatenate(ready))
+        return self._filter(ready)
 
     def flush(self) -> np.ndarray:
         """Filter and return everything still buffered."""
-        ready = np.concatenate(self._pending) if self._pending else np.zeros(0, dtype=EVENT_DTYPE)
-        self._pending = []
+        ready, self._pending = self._pending, []
         return self._filter(ready)
 
-    def _filter(self, ready: np.ndarray) -> np.ndarray:
-        if not ready.size:
-            return ready
-        out, self.mask = filter_hot_pixels(ready, self.width, self.height, self.cfg, self.mask)
-        self.removed += int(ready.size - out.size)
+    def _filter(self, ready: list[np.ndarray]) -> np.ndarray:
+        n = sum(part.size for part in ready)
+        if not n:
+            return np.zeros(0, dtype=EVENT_DTYPE)
+        kept = _filter_parts(ready, self.width, self.height, self.cfg, self.mask)
+        out = kept[0] if len(kept) == 1 else np.concatenate(kept)
+        self.removed += int(n - out.size)
         return out
