@@ -129,19 +129,34 @@ def _flag_tol(e1, e_held, esat, edark, tol, width, height, changed, ratio):
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _segment_ratio_band(e1, e_lo, e_hi, e_prev, esat, edark, i0, i1):
+def _segment_ratio_band(e1, e_lo, e_hi, e_prev, esat, edark, i0, i1, buf):
     """Largest |Δc|/(min(c) + E_dark) over pixels i0..i1−1 outside their deferral band, Δc taken
-    from the previous frame ``e_prev`` (where these pixels' ramps start), not the held input."""
-    m = np.float32(0.0)
-    for j in range(i0, i1):
-        c1 = min(e1[j], esat)
-        if (c1 < e_lo[j]) | (c1 > e_hi[j]):
-            cp = min(e_prev[j], esat)
-            m = max(m, abs(c1 - cp) / (min(c1, cp) + edark))
-    return m
+    from the previous frame ``e_prev`` (where these pixels' ramps start), not the held input.
+
+    Branch-free and vectorised like :func:`_segment_ratio`: every pixel's ratio is computed, those
+    inside their band (and any ratio that is not > 0: a NaN or −0.0 from a bad input, which the
+    branchy maximum ignored too) go to ``buf`` (float32[SEG]) as 0, and the maximum is taken on the
+    uint32 bit patterns of the non-negative results."""
+    n = i1 - i0
+    ve = e1[i0:i1]
+    vlo = e_lo[i0:i1]
+    vhi = e_hi[i0:i1]
+    vp = e_prev[i0:i1]
+    zero = np.float32(0.0)
+    for j in range(n):
+        c1 = min(ve[j], esat)
+        cp = min(vp[j], esat)
+        r = abs(c1 - cp) / (min(c1, cp) + edark)
+        buf[j] = r if ((c1 < vlo[j]) | (c1 > vhi[j])) & (r > zero) else zero
+    bits = buf.view(np.uint32)
+    m = np.uint32(0)
+    for j in range(n):
+        m = max(m, bits[j])
+    bits[0] = m
+    return buf[0]
 
 
-@nb.njit(cache=True, nogil=True, fastmath=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, y_lo, y_hi, changed, ratio, e_copy):
     """Flag segments where some clipped input leaves its pixel's deferral band [e_lo, e_hi]
     (a branch-free count per segment, vectorised over full segments; the bands hold saturation:
@@ -149,16 +164,18 @@ def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, y_lo, y_hi, changed, 
     leaving saturation leaves the band, and the held input is not needed); ``ratio[0]`` receives the largest |Δc|/(min(c) + E_dark) of those pixels from the
     previous frame, computed in flagged segments while in cache. Rows [``y_lo``, ``y_hi``) only
     (two calls on disjoint rows may run on two threads). The frame is copied into ``e_copy`` on
-    the way (the next step's previous frame, without a pass of its own)."""
+    the way (the next step's previous frame, without a pass of its own). Compiled without
+    ``fastmath``: the count is an integer (it vectorises without reassociation), and the ratio's
+    vectorised division, inlined here, must stay IEEE-exact (under fastmath LLVM divided by an
+    approximate reciprocal, 1 ulp off; tests/events/test_events_fast_math.py)."""
     nsx = (width + SEG - 1) // SEG
     full = width // SEG
-    one = np.float32(1.0)
-    zero = np.float32(0.0)
+    buf = np.empty(SEG, np.float32)
     for y in range(y_lo, y_hi):
         row = y * width
         for sx in range(nsx):
             b = row + sx * SEG
-            acc = zero
+            acc = 0
             if sx < full:
                 ve = e1[b:b + SEG]
                 vlo = e_lo[b:b + SEG]
@@ -168,18 +185,16 @@ def _flag_band(e1, e_lo, e_hi, e_prev, esat, edark, width, y_lo, y_hi, changed, 
                     v = ve[j]
                     vc[j] = v
                     c1 = min(v, esat)
-                    out = (c1 < vlo[j]) | (c1 > vhi[j])
-                    acc += one if out else zero
+                    acc += (c1 < vlo[j]) | (c1 > vhi[j])
             else:
                 for i in range(b, row + width):
                     e_copy[i] = e1[i]
                     c1 = min(e1[i], esat)
-                    out = (c1 < e_lo[i]) | (c1 > e_hi[i])
-                    acc += one if out else zero
-            changed[y * nsx + sx] = acc > zero
-            if acc > zero:
+                    acc += (c1 < e_lo[i]) | (c1 > e_hi[i])
+            changed[y * nsx + sx] = acc > 0
+            if acc > 0:
                 ratio[0] = max(ratio[0], _segment_ratio_band(e1, e_lo, e_hi, e_prev, esat, edark, b,
-                                                             min(b + SEG, row + width)))
+                                                             min(b + SEG, row + width), buf))
 
 
 def check_segments(e1, e_held, esat, edark, tol, width, height, changed, e_lo=None, e_hi=None, e_prev=None,

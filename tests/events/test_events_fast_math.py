@@ -59,3 +59,34 @@ def test_the_shortcut_cascade_matches_the_full_call_bit_for_bit():
         lf_full, _ = full(lf0, b0, x0, x1, dt, tau, 15.9)
         lf_short, _ = short(lf0, b0, x0, x1, dt, tau, 15.9)
         assert lf_full == lf_short or (math.isnan(lf_full) and math.isnan(lf_short))
+
+
+def test_the_band_check_gives_the_plain_flags_and_ratio():
+    """``check_segments`` with deferral bands against the rule in numpy float32: a segment is
+    flagged when a clipped input leaves its band, and the ratio is the largest
+    |Δc| / (min(c) + E_dark) from the previous frame over those pixels, to the last bit (the
+    vectorised maximum must divide exactly, as IEEE float32 does)."""
+    from sunsim.events.fast_check import SEG, check_segments, n_segments
+
+    rng = np.random.default_rng(5)
+    w, h = 200, 30  # a last segment of 8 pixels per row
+    esat, edark = np.float32(7e4), np.float32(0.49)
+    for _ in range(20):
+        prev = (10 ** rng.uniform(-1, 5, w * h)).astype(np.float32)
+        e1 = (prev * rng.lognormal(0, 0.05, w * h)).astype(np.float32)
+        e1[rng.random(w * h) < 0.01] = 9e4  # some saturate
+        c = np.minimum(e1, esat)
+        half = rng.uniform(0.0, 0.08, w * h)
+        lo = (np.minimum(prev, esat) * np.exp(-half)).astype(np.float32)
+        hi = (np.minimum(prev, esat) * np.exp(half)).astype(np.float32)
+        changed = np.zeros(n_segments(w, h), bool)
+        copy = np.empty_like(e1)
+        ratio = check_segments(e1, None, esat, edark, 0.01, w, h, changed, lo, hi, prev, e_copy=copy)
+        out = (c < lo) | (c > hi)
+        cp = np.minimum(prev, esat)
+        r = np.abs(c - cp) / (np.minimum(c, cp) + edark)
+        assert r.dtype == np.float32
+        assert ratio == float(r[out].max())
+        seg = (np.arange(w * h) // w) * -(-w // SEG) + (np.arange(w * h) % w) // SEG
+        assert np.array_equal(changed, np.bincount(seg, weights=out, minlength=changed.size) > 0)
+        assert np.array_equal(copy, e1)
