@@ -21,12 +21,28 @@ def n_segments(width: int, height: int) -> int:
     return height * ((width + SEG - 1) // SEG)
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _largest(buf, n):
+    """The largest of the non-negative float32 ``buf[:n]``, taken on their uint32 bit patterns
+    (which order like the values; vectorised, where a float maximum is not without fastmath)."""
+    bits = buf.view(np.uint32)
+    m = np.uint32(0)
+    for j in range(n):
+        m = max(m, bits[j])
+    bits[0] = m
+    return buf[0]
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def _segment_ratio(e1, e_held, esat, edark, tol, i0, i1, buf):
-    """Largest |Δc|/(min(c) + E_dark) over pixels i0..i1−1 changed beyond tol (strict IEEE float32).
+    """Largest |Δc|/(min(c) + E_dark) over pixels i0..i1−1 changed beyond tol (float32).
 
     Vectorised: ratios go to ``buf`` (float32[SEG]) and their maximum is taken on the uint32 bit
-    patterns (the ratios are ≥ 0, so the bits order like the values).
+    patterns (the ratios are ≥ 0, so the bits order like the values). Inlined into the
+    ``fastmath`` passes :func:`_flag_exact` and :func:`_flag_tol`, its division may come out 1 ulp
+    from IEEE float32 (8 of 60 random frames; the band pass, :func:`_flag_band`, is exact). The
+    ratio only steers the step length; making these passes exact too would move the steps of
+    runs without bands, and with them the recorded checksums, so it is left for a re-recording.
     """
     n = i1 - i0
     ve = e1[i0:i1]
@@ -38,12 +54,7 @@ def _segment_ratio(e1, e_held, esat, edark, tol, i0, i1, buf):
         d = abs(c1 - ch)
         r = d / (min(c1, ch) + edark)
         buf[j] = r if (d > tol * (ch + edark)) | ((c1 >= esat) != (ch >= esat)) else zero
-    bits = buf.view(np.uint32)
-    m = np.uint32(0)
-    for j in range(n):
-        m = max(m, bits[j])
-    bits[0] = m
-    return buf[0]
+    return _largest(buf, n)
 
 
 @nb.njit(cache=True, nogil=True, fastmath=True)
@@ -148,12 +159,7 @@ def _segment_ratio_band(e1, e_lo, e_hi, e_prev, esat, edark, i0, i1, buf):
         cp = min(vp[j], esat)
         r = abs(c1 - cp) / (min(c1, cp) + edark)
         buf[j] = r if ((c1 < vlo[j]) | (c1 > vhi[j])) & (r > zero) else zero
-    bits = buf.view(np.uint32)
-    m = np.uint32(0)
-    for j in range(n):
-        m = max(m, bits[j])
-    bits[0] = m
-    return buf[0]
+    return _largest(buf, n)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
