@@ -296,8 +296,9 @@ class EventSimulator:
         pending: Future | None = None
         try:
             for c in range(n_chunks):
-                t, dt, parts = self._chunk(c, t, dt)
-                args = (parts, min(self.t_end, self.t_start + (c + 1) * self.chunk), c == n_chunks - 1)
+                t_chunk_end = min(self.t_end, self.t_start + (c + 1) * self.chunk)
+                t, dt, parts = self._chunk(c, t_chunk_end, t, dt)
+                args = (parts, t_chunk_end, c == n_chunks - 1)
                 if post is None:
                     yield self._finish(*args)
                     continue
@@ -311,11 +312,10 @@ class EventSimulator:
             if post is not None:
                 post.shutdown(wait=True, cancel_futures=True)
 
-    def _chunk(self, c: int, t: float, dt: float) -> tuple[float, float, list[np.ndarray]]:
-        """Advance the pixels from ``t`` [s] to the end of chunk ``c`` (next step proposed with
-        length ``dt`` [s]); returns (t, dt, the chunk's pixel events) for the next chunk."""
+    def _chunk(self, c: int, t_chunk_end: float, t: float, dt: float) -> tuple[float, float, list[np.ndarray]]:
+        """Advance the pixels from ``t`` to ``t_chunk_end`` [s], the end of chunk ``c`` (next step
+        proposed with length ``dt`` [s]); returns (t, dt, the chunk's pixel events) for the next chunk."""
         arr, st = self.pixels, self.stats
-        t_chunk_end = min(self.t_end, self.t_start + (c + 1) * self.chunk)
         parts = []
         while t < t_chunk_end - 1e-12:
             t1, e1, dlog = self._propose(t, dt, t_chunk_end)

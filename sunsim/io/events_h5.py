@@ -231,7 +231,7 @@ class EventWriter:
         t = ev["t"]
         if t[0] < self._last_t or (ev.size > 1 and bool((t[1:] < t[:-1]).any())):
             raise ValueError("events must be sorted by t across and within chunks")
-        self._last_t = int(ev["t"][-1])
+        self._last_t = int(t[-1])
         c, pos = self.chunk_events, 0
         if self._buf_n:
             take = ev[: c - self._buf_n]

@@ -2,8 +2,9 @@
 
 :func:`write` streams a :class:`~sunsim.pipeline.run.Run` into
 :class:`~sunsim.io.events_h5.EventWriter` with the run's metadata, telemetry, config texts and
-ghost annotations. The writer runs on its own thread one chunk behind the run, so nothing is held
-in memory beyond two chunks of events; the file appears atomically when the run completes.
+ghost annotations. The writer runs on its own thread behind the run, at most
+:data:`WRITES_IN_FLIGHT` chunks behind, so memory holds no more events than those chunks and the
+one being simulated; the file appears atomically when the run completes.
 
 An interrupted run leaves its committed chunks in a partial file; ``resume=True`` re-runs the
 (deterministic) simulation and the writer skips the events it already has, so the result is

@@ -120,6 +120,8 @@ def _filter_parts(parts: list[np.ndarray], width: int, height: int, cfg: HotPixe
         for piece in pieces[1:]:
             counts += _counts(_flat_pixels(piece, width), width, height)
         mask |= detect_hot_pixels(counts, cfg.window, cfg)
+        # the flat indices again rather than kept from the counts: 8 bytes per event of the whole
+        # window held would be more than the window's events themselves (13 bytes)
         kept.extend(piece[~flat_mask[_flat_pixels(piece, width)]] for piece in pieces)
     return kept
 
