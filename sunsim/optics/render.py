@@ -37,7 +37,8 @@ from sunsim.optics.trace.bands import DEFAULT_BAND_EDGES_NM, Bands
 from sunsim.optics.trace.frame import PathSet, Quality, build_path_set, render_paths
 from sunsim.optics.trace.images import PathImage, Placed, SensorGrid, compose_placed
 from sunsim.optics.trace.lens_data import TraceLens
-from sunsim.optics.trace.motion import Keyframe, blend, keyframe_times
+from sunsim.optics.trace.motion import REUSE_DEG, Keyframe, KeyframePlan, blend, keyframe_plan
+from sunsim.optics.trace.packing import PackedImages, pack, unpack
 from sunsim.optics.trace.scatter import (
     ScatterModel,
     ScatterSetup,
@@ -126,8 +127,13 @@ class RenderOptions:
     """Scale images to broadband-equivalent irradiance (see the module docstring)."""
     keyframe_spacing_deg: float = 0.25
     """Angle [deg] the sun turns between keyframes of :meth:`Renderer.irradiance_at`."""
-    cache_size: int = 8
-    """Keyframes kept in memory."""
+    keyframe_reuse_deg: float = REUSE_DEG
+    """A keyframe within this angle [deg] of a direction rendered for an earlier keyframe takes
+    its images (a gimbal going back and forth revisits its directions; 0 = render every keyframe,
+    see :func:`~sunsim.optics.trace.motion.keyframe_plan`)."""
+    cache_size: int = 48
+    """Rendered keyframes kept for a later reuse, packed losslessly (~1 MB each at 1280×720;
+    :mod:`~sunsim.optics.trace.packing`); the few in use are kept unpacked besides."""
     background_interval: float = 0.0
     """Knot spacing [s] of the interpolated ghost/flare background of :meth:`Renderer.total_at`
     (0 = exact; the pipeline uses :data:`BACKGROUND_INTERVAL`)."""
@@ -153,7 +159,7 @@ MECHANICS_SETTINGS = MappingProxyType({"mechanics_clipping": True, "mechanics_sc
 """:class:`RenderOptions` fields that render with the lens mechanics (clipping and flare from the
 Mitsuba-traced tables): the ``mechanics`` source, ``sunsim render --mechanics``."""
 
-_TIMING_FIELDS = frozenset({"keyframe_spacing_deg", "cache_size", "background_interval", "background_exact_level",
+_TIMING_FIELDS = frozenset({"keyframe_spacing_deg", "keyframe_reuse_deg", "cache_size", "background_interval", "background_exact_level",
                             "background_exact_extent_px"})
 """Settings that change only how frames are placed in time and cached, not the traced paths."""
 
@@ -217,7 +223,11 @@ class Renderer:
             from sunsim.optics.trace.clipping import clipping_table
 
             self.clipping = clipping_table(self, progress=True)
-        self._cache: OrderedDict[int, Keyframe] = OrderedDict()
+        self._cache: OrderedDict[int, tuple[NDArray[np.float64], tuple[PathImage, ...]]] = OrderedDict()
+        """(sun vector, path images) rendered for a keyframe, by keyframe index (:attr:`keyframe_plan` sources)."""
+        self._packed: OrderedDict[int, tuple[NDArray[np.float64], PackedImages]] = OrderedDict()
+        """Renders to be reused later, packed (:mod:`~sunsim.optics.trace.packing`)."""
+        self._kf_cache: OrderedDict[int, Keyframe] = OrderedDict()
         self._bg_cache: OrderedDict[int, NDArray[np.float32]] = OrderedDict()
 
     def variant(self, **settings) -> Renderer:
@@ -228,8 +238,9 @@ class Renderer:
             return Renderer(self.scene, self.resolution_scale, replace(self.options, **settings))
         new = copy.copy(self)
         new.options = replace(self.options, **settings)
-        new._cache, new._bg_cache = OrderedDict(), OrderedDict()
-        new.__dict__.pop("keyframe_times", None)
+        new._cache, new._bg_cache, new._kf_cache, new._packed = OrderedDict(), OrderedDict(), OrderedDict(), OrderedDict()
+        new.__dict__.pop("keyframe_plan", None)
+        new.__dict__.pop("_last_use", None)
         return new
 
     @property
@@ -270,22 +281,64 @@ class Renderer:
 
     # -- the scene in time -------------------------------------------------------------------
     @cached_property
+    def keyframe_plan(self) -> KeyframePlan:
+        """The keyframes along the scene's sun path: times, and the render each one uses."""
+        return keyframe_plan(self.rig.sun_vector, self.scene.duration, self.keyframe_spacing_deg,
+                             reuse_deg=float(self.options.keyframe_reuse_deg))
+
+    @property
     def keyframe_times(self) -> NDArray[np.float64]:
         """Times [s] of the keyframes along the scene's sun path."""
-        return keyframe_times(self.rig.sun_vector, self.scene.duration, self.keyframe_spacing_deg)
+        return self.keyframe_plan.times
+
+    @cached_property
+    def _last_use(self) -> NDArray[np.int64]:
+        return self.keyframe_plan.last_use
 
     def keyframe(self, index: int) -> Keyframe:
-        """Keyframe ``index`` (rendered on first use, then cached)."""
-        if index in self._cache:
-            self._cache.move_to_end(index)
-            return self._cache[index]
-        t = float(self.keyframe_times[index])
-        sun = np.asarray(self.rig.sun_vector(t), dtype=np.float64)
-        kf = Keyframe(t, sun / np.linalg.norm(sun), tuple(self.images(sun)))
-        self._cache[index] = kf
-        while len(self._cache) > self.options.cache_size:
-            self._cache.popitem(last=False)
+        """Keyframe ``index``: its time, and the images of its direction (rendered on first use,
+        or those of the earlier keyframe it reuses; cached)."""
+        kf = self._kf_cache.get(index)
+        if kf is not None:
+            self._kf_cache.move_to_end(index)
+            return kf
+        plan = self.keyframe_plan
+        src = int(plan.source[index])
+        rendered = self._cache.get(src)
+        if rendered is not None:
+            self._cache.move_to_end(src)
+        else:
+            packed = self._packed.pop(src, None)
+            if packed is not None:
+                rendered = (packed[0], unpack(packed[1]))
+            else:
+                sun = np.asarray(self.rig.sun_vector(float(plan.times[src])), dtype=np.float64)
+                sun = sun / np.linalg.norm(sun)
+                rendered = (sun, tuple(self.images(sun)))
+            self._cache[src] = rendered
+            self._trim(index)
+        kf = Keyframe(float(plan.times[index]), *rendered)
+        self._kf_cache[index] = kf  # the same object for the same keyframe (motion.blend caches by pair)
+        while len(self._kf_cache) > self._LIVE:
+            self._kf_cache.popitem(last=False)
         return kf
+
+    _LIVE = 6
+    """Renders kept unpacked (the keyframe pairs in use: frames, background knots, frames ahead)."""
+
+    def _trim(self, index: int) -> None:
+        """Keep :data:`_LIVE` renders unpacked; pack the least recently used beyond them if a
+        keyframe after ``index`` reuses them (at most ``cache_size`` packed), else drop them."""
+        cache, last = self._cache, self._last_use
+        while len(cache) > self._LIVE:
+            s, (sun, images) = cache.popitem(last=False)
+            if last[s] > index:
+                self._packed[s] = (sun, pack(images))
+        while len(self._packed) > self.options.cache_size:
+            self._packed.popitem(last=False)
+        live = set(cache)
+        for k in [k for k in self._kf_cache if int(self.keyframe_plan.source[k]) not in live]:
+            del self._kf_cache[k]  # its render was packed or dropped: keep no images alive through it
 
     def _unit_placed(self, t_s: float, only=None) -> tuple[list[Placed], float]:
         """(path images, shifts and weights for a 1 W/m² beam, beam irradiance [W/m²]) at ``t_s``

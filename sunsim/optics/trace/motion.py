@@ -1,8 +1,12 @@
 """Frames between rendered sun directions: keyframes along a scene's sun path, and each path's
 image moved by its own displacement in between.
 
-Keyframes are rendered at times where the sun vector has turned by ``spacing_deg`` since the
-previous one (plus the scene's start and end, and at most ``max_gap_s`` apart). A frame at time
+Keyframes are placed at times where the sun vector has turned by ``spacing_deg`` since the
+previous one (plus the scene's start and end, and at most ``max_gap_s`` apart). A keyframe whose
+direction lies within ``reuse_deg`` of one rendered before takes that keyframe's images and
+direction instead of a render of its own (:func:`keyframe_plan`): a gimbal that goes back and
+forth revisits the same directions, and the images are a function of the direction alone. A
+frame at time
 t between keyframes a and b is
 
     I(t) = E(t) · [(1 − f) Σₚ shift(Iₚᵃ, J̄ₚ (q(t) − qᵃ)) + f Σₚ shift(Iₚᵇ, J̄ₚ (q(t) − qᵇ))]
@@ -18,6 +22,7 @@ error against direct renders is measured by the tests and the benchmark.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -42,23 +47,123 @@ class Keyframe:
         return pinhole_coords(self.sun)
 
 
-def keyframe_times(sun_vector, duration_s: float, spacing_deg: float, max_gap_s: float = 1.0, probe_dt_s: float = 0.005) -> NDArray[np.float64]:
-    """Keyframe times [s] along ``sun_vector(t)`` (vectorised callable, camera frame) over
-    [0, ``duration_s``]: a new keyframe each ``spacing_deg`` [deg] of turn, at most
-    ``max_gap_s`` [s] apart; the path is sampled every ``probe_dt_s`` [s]."""
+REUSE_DEG = 0.02
+"""Default reuse radius [deg] of :func:`keyframe_plan`: a keyframe within this angle of an
+earlier keyframe's direction takes its images. Between keyframes each path's image is shifted
+from the keyframe's own direction to the frame's (exact for a pure translation), so reusing a
+direction 0.02° away only moves where in the interval the images are unshifted; intervals stay
+within 0.02° of ``spacing_deg`` (0.25° by default) of turn."""
+
+
+@dataclass(frozen=True)
+class KeyframePlan:
+    """Where the keyframes of a scene lie and what each is rendered from.
+
+    ``times`` [s] (increasing); ``source[k]``: the keyframe whose render keyframe k uses (k
+    itself when it is rendered, else an earlier one, itself rendered); ``sun[k]``: the unit
+    camera-frame sun vector keyframe k's images are rendered for (its source's)."""
+
+    times: NDArray[np.float64]
+    source: NDArray[np.int64]
+    sun: NDArray[np.float64]
+
+    @property
+    def n_rendered(self) -> int:
+        """Keyframes that need a render of their own."""
+        return int(np.count_nonzero(self.source == np.arange(self.source.size)))
+
+    @property
+    def last_use(self) -> NDArray[np.int64]:
+        """Per keyframe: the last keyframe index that uses its render (−1 for one not rendered)."""
+        out = np.full(self.source.size, -1, np.int64)
+        np.maximum.at(out, self.source, np.arange(self.source.size))
+        return out
+
+
+def keyframe_plan(sun_vector, duration_s: float, spacing_deg: float, max_gap_s: float = 1.0,
+                  probe_dt_s: float = 0.005, reuse_deg: float = REUSE_DEG) -> KeyframePlan:
+    """Keyframes along ``sun_vector(t)`` (vectorised callable, camera frame) over
+    [0, ``duration_s``], the path sampled every ``probe_dt_s`` [s]: a new keyframe each
+    ``spacing_deg`` [deg] of turn, at most ``max_gap_s`` [s] apart.
+
+    With ``reuse_deg`` > 0 a keyframe within ``reuse_deg`` [deg] of a rendered direction reuses
+    it (the nearest), and the path also takes a keyframe, once it has turned by more than
+    ``reuse_deg`` since the last one, where it passes nearest to a rendered direction within
+    ``reuse_deg``: after a turn the keyframes fall back onto the directions of the way out instead
+    of interleaving with them. ``reuse_deg`` = 0: every keyframe is rendered (the plain spacing
+    rule)."""
+    if not reuse_deg >= 0:
+        raise ValueError(f"reuse_deg must be >= 0, got {reuse_deg}")
     t = np.linspace(0.0, duration_s, max(2, int(np.ceil(duration_s / probe_dt_s)) + 1))
     v = np.asarray(sun_vector(t), dtype=np.float64)
     step = np.degrees(np.arccos(np.clip(np.sum(v[1:] * v[:-1], axis=1), -1.0, 1.0)))
-    out = [0.0]
+    v = v / np.linalg.norm(v, axis=1, keepdims=True)
+    cos_reuse = math.cos(math.radians(reuse_deg))
+    rendered = np.empty((len(t) + 1, 3))  # directions rendered so far (rows 0..n_r-1) ...
+    rendered_kf = np.empty(len(t) + 1, np.int64)  # ... and the keyframe each belongs to
+    rendered[0], rendered_kf[0], n_r = v[0], 0, 1
+    times, source, sun = [0.0], [0], [v[0]]
+
+    def place(k: int, j: int | None) -> None:
+        nonlocal n_r
+        times.append(float(t[k]))
+        if j is None:  # a render of its own
+            rendered[n_r], rendered_kf[n_r] = v[k], len(source)
+            n_r += 1
+            source.append(len(source))
+            sun.append(v[k])
+        else:
+            source.append(int(rendered_kf[j]))
+            sun.append(rendered[j])
+
+    def nearest(k: int) -> int | None:
+        """The rendered direction within ``reuse_deg`` of the path at probe k, if any."""
+        if not reuse_deg > 0:
+            return None
+        c = rendered[:n_r] @ v[k]
+        j = int(np.argmax(c))
+        return j if c[j] >= cos_reuse else None
+
+    def closest(k: int, j: int) -> bool:
+        """Whether probe k is where the path passes nearest to rendered direction j."""
+        c = v[k] @ rendered[j]
+        return not ((k + 1 < len(t) and v[k + 1] @ rendered[j] > c) or v[k - 1] @ rendered[j] > c)
+
+    def hit_ahead(k: int) -> bool:
+        """Whether the path comes within ``reuse_deg`` of a rendered direction in the next
+        ``reuse_deg`` of turn after probe k (then the keyframe waits for it)."""
+        ahead = 0.0
+        for m in range(k + 1, len(t)):
+            ahead += step[m - 1]
+            if ahead > reuse_deg:
+                return False
+            if nearest(m) is not None:
+                return True
+        return False
+
     turned, last = 0.0, 0.0
     for k in range(1, len(t)):
         turned += step[k - 1]
-        if turned >= spacing_deg or t[k] - last >= max_gap_s:
-            out.append(float(t[k]))
+        due = turned >= spacing_deg or t[k] - last >= max_gap_s
+        if not (due or (reuse_deg > 0 and turned > reuse_deg)):
+            continue
+        hit = nearest(k)
+        if hit is not None and not closest(k, hit) and turned < spacing_deg + reuse_deg:
+            continue  # take it where the path passes nearest (within the reuse radius of turn late)
+        if hit is None and due and reuse_deg > 0 and turned < spacing_deg + reuse_deg and hit_ahead(k):
+            continue  # a rendered direction just ahead: wait for it rather than render a new one
+        if due or hit is not None:
+            place(k, hit)
             turned, last = 0.0, float(t[k])
-    if out[-1] < duration_s:
-        out.append(float(duration_s))
-    return np.asarray(out)
+    if times[-1] < duration_s:  # the last probe is the scene's end
+        place(len(t) - 1, nearest(len(t) - 1))
+    return KeyframePlan(np.asarray(times), np.asarray(source, np.int64), np.asarray(sun))
+
+
+def keyframe_times(sun_vector, duration_s: float, spacing_deg: float, max_gap_s: float = 1.0, probe_dt_s: float = 0.005,
+                   reuse_deg: float = REUSE_DEG) -> NDArray[np.float64]:
+    """Keyframe times [s] of :func:`keyframe_plan`."""
+    return keyframe_plan(sun_vector, duration_s, spacing_deg, max_gap_s, probe_dt_s, reuse_deg).times
 
 
 def _pair_jacobians(a: Keyframe, b: Keyframe) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
