@@ -3,8 +3,12 @@ pipeline API existed (``tests/pipeline/data/event_checksums.json``: three scenes
 variant and the v2e-style source).
 
 The kernels are JIT-compiled for the host CPU (numba, Dr.Jit's LLVM backend), whose rounding
-may differ on another processor or library version; there the comparison is skipped with the
-reason, since the recorded numbers would not be expected to hold.
+may differ with another library version; there the comparison is skipped with the reason, since
+the recorded numbers would not be expected to hold. The events are compared on any processor:
+the Intel Xeon's recorded events were reproduced bit for bit on an AMD EPYC in all five cases
+(session 10, before re-recording). The ghost tables are compared only on the processor that
+recorded them: the Xeon's tables differed from the EPYC's in every case (the annotations' sums
+and sorts run in numpy, which picks those kernels by the processor's SIMD extensions).
 """
 
 from __future__ import annotations
@@ -44,9 +48,10 @@ def _digest(columns: dict[str, np.ndarray], names) -> str:
 
 @pytest.mark.parametrize("case", FAST, ids=lambda c: f"{c['scene']}-{c['source']}")
 def test_same_seed_gives_the_recorded_events(case, tmp_path):
-    here = _platform()
-    if here != DATA["recorded_on"]:
-        pytest.skip(f"checksums recorded on {DATA['recorded_on']}, this is {here}")
+    here, recorded = _platform(), DATA["recorded_on"]
+    libraries = {k: v for k, v in recorded.items() if k != "cpu"}
+    if {k: here[k] for k in libraries} != libraries:
+        pytest.skip(f"checksums recorded with {libraries}, this is {here}")
     scene = sunsim.load_scene(scene_path(int(case["scene"][-2:])))
     out = tmp_path / "run.h5"
     simulate(scene, out, start=case["start"], duration=case["duration"], resolution_scale=case["scale"],
@@ -55,7 +60,8 @@ def test_same_seed_gives_the_recorded_events(case, tmp_path):
     ghosts = read_table(out, "ghosts")[0]
     assert ev.size == case["n"]
     assert _digest({f: ev[f] for f in ("x", "y", "t", "p")}, ("x", "y", "t", "p")) == case["events_sha256"]
-    assert _digest(ghosts, sorted(ghosts)) == case["ghosts_sha256"]
+    if here["cpu"] == recorded["cpu"]:
+        assert _digest(ghosts, sorted(ghosts)) == case["ghosts_sha256"]
 
 
 def test_a_changed_seed_changes_the_checksum(tmp_path):
