@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sunsim.core.geometry import binned_coordinate
+from sunsim.core.memory import release_free_memory
 from sunsim.optics.trace.annotate import annotate
 from sunsim.optics.trace.bands import DEFAULT_BAND_EDGES_NM, Bands
 from sunsim.optics.trace.frame import PathSet, Quality, build_path_set, render_paths
@@ -330,6 +331,7 @@ class Renderer:
         """Keep :data:`_LIVE` renders unpacked; pack the least recently used beyond them if a
         keyframe after ``index`` reuses them (at most ``cache_size`` packed), else drop them."""
         cache, last = self._cache, self._last_use
+        evicted = len(cache) > self._LIVE
         while len(cache) > self._LIVE:
             s, (sun, images) = cache.popitem(last=False)
             if last[s] > index:
@@ -339,6 +341,8 @@ class Renderer:
         live = set(cache)
         for k in [k for k in self._kf_cache if int(self.keyframe_plan.source[k]) not in live]:
             del self._kf_cache[k]  # its render was packed or dropped: keep no images alive through it
+        if evicted:
+            release_free_memory()  # the images' blocks, freed here, would stay in this thread's arena
 
     def _unit_placed(self, t_s: float, only=None) -> tuple[list[Placed], float]:
         """(path images, shifts and weights for a 1 W/m² beam, beam irradiance [W/m²]) at ``t_s``
