@@ -176,7 +176,7 @@ def bench_scene(scene_path: Path, spacing: float, frame_rate: float, limit_s: fl
 
     scene = sunsim.load_scene(scene_path)
     t0 = time.perf_counter()
-    r = Renderer(scene, 1.0, keyframe_spacing_deg=spacing, cache_size=4)
+    r = Renderer(scene, 1.0, keyframe_spacing_deg=spacing)
     setup = time.perf_counter() - t0
     times = r.keyframe_times
     if limit_s is not None:
@@ -195,9 +195,6 @@ def bench_scene(scene_path: Path, spacing: float, frame_rate: float, limit_s: fl
     kf = time.perf_counter() - t0
     # Frames between keyframes: a short stretch at the given frame rate, sun on the sensor.
     ts = np.arange(28.5, 29.5, 1.0 / frame_rate)
-    r._cache_size = len(r.keyframe_times)
-    for k in range(int(np.searchsorted(r.keyframe_times, ts[0])) - 1, int(np.searchsorted(r.keyframe_times, ts[-1])) + 1):
-        r.keyframe(k)  # rendered above already when the loop ran; keep them all in memory
     r.total_at(ts[0])
     t1 = time.perf_counter()
     for t in ts:
@@ -205,7 +202,10 @@ def bench_scene(scene_path: Path, spacing: float, frame_rate: float, limit_s: fl
     per_frame = (time.perf_counter() - t1) / len(ts)
     n_frames = scene.duration * frame_rate
     record(f"scene {scene.name}: setup", f"{setup:.1f} s")
-    record(f"scene {scene.name}: {done} keyframes ({spacing} deg apart)", f"{kf:.1f} s ({kf / max(done, 1) * 1e3:.0f} ms each)")
+    plan = r.keyframe_plan
+    rendered = int(np.count_nonzero(plan.source[:done] == np.arange(done)))
+    record(f"scene {scene.name}: {done} keyframes ({spacing} deg apart), {rendered} rendered (the rest reuse a revisited direction)",
+           f"{kf:.1f} s ({kf / max(rendered, 1) * 1e3:.0f} ms per render)")
     record(f"scene {scene.name}: frame between keyframes (total image)", f"{per_frame * 1e3:.1f} ms "
            f"-> {n_frames:.0f} frames at {frame_rate:g} Hz: {per_frame * n_frames:.1f} s")
     record(f"scene {scene.name}: whole scene at {frame_rate:g} Hz", f"{setup + kf + per_frame * n_frames:.1f} s")
