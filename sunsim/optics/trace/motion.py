@@ -51,8 +51,9 @@ REUSE_DEG = 0.02
 """Default reuse radius [deg] of :func:`keyframe_plan`: a keyframe within this angle of an
 earlier keyframe's direction takes its images. Between keyframes each path's image is shifted
 from the keyframe's own direction to the frame's (exact for a pure translation), so reusing a
-direction 0.02° away only moves where in the interval the images are unshifted; intervals stay
-within 0.02° of ``spacing_deg`` (0.25° by default) of turn."""
+direction 0.02° away only moves where in the interval the images are unshifted. An interval
+turns by at most ``spacing_deg`` + 0.02° (0.25° by default), less where the path meets a
+rendered direction earlier (after a turn of the gimbal)."""
 
 
 @dataclass(frozen=True)
