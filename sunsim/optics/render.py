@@ -241,7 +241,6 @@ class Renderer:
         new.options = replace(self.options, **settings)
         new._cache, new._bg_cache, new._kf_cache, new._packed = OrderedDict(), OrderedDict(), OrderedDict(), OrderedDict()
         new.__dict__.pop("keyframe_plan", None)
-        new.__dict__.pop("_last_use", None)
         return new
 
     @property
@@ -292,10 +291,6 @@ class Renderer:
         """Times [s] of the keyframes along the scene's sun path."""
         return self.keyframe_plan.times
 
-    @cached_property
-    def _last_use(self) -> NDArray[np.int64]:
-        return self.keyframe_plan.last_use
-
     def keyframe(self, index: int) -> Keyframe:
         """Keyframe ``index``: its time, and the images of its direction (rendered on first use,
         or those of the earlier keyframe it reuses; cached)."""
@@ -330,7 +325,7 @@ class Renderer:
     def _trim(self, index: int) -> None:
         """Keep :data:`_LIVE` renders unpacked; pack the least recently used beyond them if a
         keyframe after ``index`` reuses them (at most ``cache_size`` packed), else drop them."""
-        cache, last = self._cache, self._last_use
+        cache, last = self._cache, self.keyframe_plan.last_use
         evicted = len(cache) > self._LIVE
         while len(cache) > self._LIVE:
             s, (sun, images) = cache.popitem(last=False)

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -73,7 +74,7 @@ class KeyframePlan:
         """Keyframes that need a render of their own."""
         return int(np.count_nonzero(self.source == np.arange(self.source.size)))
 
-    @property
+    @cached_property
     def last_use(self) -> NDArray[np.int64]:
         """Per keyframe: the last keyframe index that uses its render (−1 for one not rendered)."""
         out = np.full(self.source.size, -1, np.int64)
@@ -159,12 +160,6 @@ def keyframe_plan(sun_vector, duration_s: float, spacing_deg: float, max_gap_s: 
     if times[-1] < duration_s:  # the last probe is the scene's end
         place(len(t) - 1, nearest(len(t) - 1))
     return KeyframePlan(np.asarray(times), np.asarray(source, np.int64), np.asarray(sun))
-
-
-def keyframe_times(sun_vector, duration_s: float, spacing_deg: float, max_gap_s: float = 1.0, probe_dt_s: float = 0.005,
-                   reuse_deg: float = REUSE_DEG) -> NDArray[np.float64]:
-    """Keyframe times [s] of :func:`keyframe_plan`."""
-    return keyframe_plan(sun_vector, duration_s, spacing_deg, max_gap_s, probe_dt_s, reuse_deg).times
 
 
 def _pair_jacobians(a: Keyframe, b: Keyframe) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
