@@ -43,6 +43,7 @@ class OutputLock:
             return self
         while True:
             try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)  # as atomic_path does for the output
                 fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
             except OSError as exc:
                 from sunsim.io.atomic import write_error

@@ -126,6 +126,17 @@ def test_scene_metadata_and_config_texts(scene1, tmp_path):
     assert E.read_metadata(tmp_path / "s.h5")["metadata"]["focal_length_mm"] == pytest.approx(meta["focal_length_mm"])
 
 
+def test_a_writer_creates_the_output_directory(tmp_path):
+    """An output in a directory that does not exist yet (``validate --paper``'s out/paper on a
+    fresh checkout): the lock and the file are created there, as atomic_path does elsewhere."""
+    path = tmp_path / "new" / "deeper" / "run.h5"
+    ev = random_chunks([10], 2, 64, 48)[0]
+    with E.EventWriter(path, (64, 48)) as w:
+        w.write(ev)
+    assert E.read_events(path).size == ev.size
+    assert not list(path.parent.glob(".*.lock"))
+
+
 def test_bad_input_is_rejected(tmp_path):
     w = E.EventWriter(tmp_path / "bad.h5", (64, 48))
     ev = random_chunks([10], 2, 64, 48)[0]
