@@ -43,12 +43,13 @@ import numba as nb
 import numpy as np
 
 from sunsim.events.fast_check import SEG, check_segments, n_segments
+from sunsim.events.kernel_math import EXPM1_FLOOR, band_halfwidth, expm1_neg, expm1_small
 from sunsim.events.pixel import SAFETY
 from sunsim.events.prefetch import prefetch
 from sunsim.events.rng import uniform_scalar
 from sunsim.events.substeps import substep_end
 
-__all__ = ["PIXEL_MAX", "PRM_FIELDS", "SEG", "check_segments", "chunk_bounds", "n_segments", "pack_sorted", "process_step", "segment_minima"]
+__all__ = ["EXPM1_FLOOR", "PIXEL_MAX", "PRM_FIELDS", "SEG", "check_segments", "chunk_bounds", "n_segments", "pack_sorted", "process_step", "segment_minima"]
 
 PIXEL_MAX = 4096
 """Most events one pixel may emit in one step (the output buffer keeps this much headroom)."""
@@ -59,10 +60,6 @@ DEFER_HORIZON = 1.0
 """Longest time [s] a deferral band holds; a pixel's own horizon is shorter when its high-pass
 baseline is far from its input (the baseline's drift over the horizon may use at most a quarter
 of the gap to the nearer threshold). The pixel is then visited and gets a new band."""
-EXPM1_FLOOR = 40.0
-"""Beyond this a, expm1(−a) is −1.0 exactly (e^−a < 2^−54, half an ulp of 1; glibc returns −1.0
-from a ≈ 37.4 on, checked up to a = 1e300 in tests/events/test_events_fast_math.py): the photoreceptor
-filter's catch-up over a deferred pixel's held time (a = Δt / τ ≫ 1) skips the call, bit for bit."""
 
 (L_IN, L_F, HP, REF, REL, TN, RATE, T_LAST, C_ON, C_OFF, HOT, CTR, RAW) = range(13)
 """Columns of the state record (:data:`sunsim.events.pixel.RECORD_FIELDS`)."""
@@ -74,6 +71,9 @@ P_TAB = 12
 
 _u01 = nb.njit(cache=True, nogil=True, error_model="numpy")(uniform_scalar)
 _substep_end = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(substep_end)
+_expm1_small = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(expm1_small)
+_expm1_neg = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(expm1_neg)
+_band_halfwidth = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(band_halfwidth)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -93,14 +93,14 @@ def _exp_draw(key, pix, k):
 def _catch_up(lf, hp, l0, ch, gain, dark, tau_a, tau_b, tau_hp, dtc):
     """(l_f, b) after ``dtc`` [s] with the held input (constant ln I = l0)."""
     cur_h = np.float64(ch) * gain + dark
-    return _cascade(lf, hp, l0, l0, dtc, 1.0 / dtc, tau_a / cur_h + tau_b, tau_hp, math.expm1(-dtc / tau_hp))
+    return _cascade(lf, hp, l0, l0, dtc, 1.0 / dtc, tau_a / cur_h + tau_b, tau_hp, _expm1_small(-dtc / tau_hp))
 
 
 @nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _cascade(lf0, b0, x0, x1, dt, inv_dt, tau, tau_h, em1h):
     """Scalar twin of :func:`sunsim.events.pixel.cascade_step` (same branches and operation order)."""
     a = dt / tau
-    em1 = -1.0 if a > EXPM1_FLOOR else math.expm1(-a)
+    em1 = _expm1_neg(a)
     lf1 = x1 + (x1 - x0) * (em1 * (tau * inv_dt)) + (lf0 - x0) * (em1 + 1.0)
     z = dt / tau_h - a
     if abs(z) < 1.0:
@@ -358,7 +358,8 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                         rec[p, RAW] = raw1
                 else:
                     if ramp_prev:
-                        u0 = math.log(np.float64(e_prev[p]) * gain + dark)
+                        ep = e_prev[p]  # the held input's ln, unless the pixel moved on since
+                        u0 = l0 if ep == ch else math.log(np.float64(ep) * gain + dark)
                         xs = min(u0, lsat)
                     else:
                         u0 = math.log(raw0 * gain + dark) if raw0 > ch else l0
@@ -382,7 +383,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                                      and lf_hi - min(hp, lf_lo) < ref + c_on)
                         nt = nsub
                     nsub = max(nsub, nt)
-                e1h = em1h if nsub == 1 else math.expm1(-(dt / nsub) / tau_hp)
+                e1h = em1h if nsub == 1 else _expm1_small(-(dt / nsub) / tau_hp)
                 beta = abs(u1 - u0) / dt  # the ramp's slope [ln/s]
                 tb = t0
                 xb = xs
@@ -403,7 +404,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                                           cur1 if kq1 == nsub else 0.0, beta, lf, hp, ref, rel, tn, c_on, c_off,
                                           tau_a, tau_b, inv_tau_hp, sub_dt)
                         if tb != tce or ta != t0 + dt * (kq / nsub):  # not the whole coarse substep
-                            e1hk = math.expm1(-(tb - ta) / tau_hp)
+                            e1hk = _expm1_small(-(tb - ta) / tau_hp)
                     if tb == t1:
                         xb, curb, satb = l1, cur1, sat1
                     else:
@@ -503,25 +504,15 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                     if not sat1 and rel <= t1 and gap > 0.0:
                         # the horizon over which the high-pass baseline may use a quarter of the
                         # smaller gap to a threshold, then the widest symmetric band ±d [ln] around
-                        # l1 (≤ defer_dlog) that keeps s strictly inside over it, by bisection
+                        # l1 (≤ defer_dlog) that keeps s strictly inside over it, in closed form
                         reach = max(abs(lf - hp), abs(l1 - hp)) + defer_dlog
                         horizon = min(DEFER_HORIZON, 0.25 * gap * tau_hp / reach)
                         drift = horizon * inv_tau_hp
-                        d = defer_dlog
-                        if not _band_ok(lf, hp, l1, ref, c_on, c_off, d, drift):
-                            d_ok, d_bad = 0.0, d
-                            for _ in range(10):
-                                mid = 0.5 * (d_ok + d_bad)
-                                # selects, not branches: the bisection is one dependent chain,
-                                # and its turns are unpredictable
-                                ok = _band_ok(lf, hp, l1, ref, c_on, c_off, mid, drift)
-                                d_ok = mid if ok else d_ok
-                                d_bad = d_bad if ok else mid
-                            d = d_ok
-                        d *= DEFER_SAFETY
+                        d = min(defer_dlog, _band_halfwidth(lf, hp, l1, ref, c_on, c_off, drift)) * DEFER_SAFETY
                         if d > 0.0:
-                            hi = np.float32((math.exp(l1 + d) - dark) / gain)
-                            lo = np.float32(max((math.exp(l1 - d) - dark) / gain, 0.0))
+                            ed = math.exp(d)  # e^(l1 ± d) = cur1 · e^±d
+                            hi = np.float32((cur1 * ed - dark) / gain)
+                            lo = np.float32(max((cur1 / ed - dark) / gain, 0.0))
                             due = min(due, t1 + horizon)
                     tol_band = tol * (c1 + edark)
                     # saturation folded into the band (check_segments reads no held input): a

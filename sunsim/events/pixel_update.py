@@ -26,6 +26,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from sunsim.events.kernel_math import band_halfwidth, expm1_neg, expm1_small
 from sunsim.events.pixel import SAFETY
 from sunsim.events.rng import uniform_scalar
 from sunsim.events.substeps import substep_end
@@ -36,8 +37,6 @@ DEFER_SAFETY = 0.9
 """Deferral bands use this fraction of the provable no-event margin (as in :mod:`sunsim.events.fast`)."""
 DEFER_HORIZON = 1.0
 """Longest time [s] a deferral band holds (as in :mod:`sunsim.events.fast`)."""
-EXPM1_FLOOR = 40.0
-"""expm1(−a) is taken as −1.0 beyond this a (as in :mod:`sunsim.events.fast`: exactly so)."""
 
 (L_IN, L_F, HP, REF, REL, TN, RATE, T_LAST, C_ON, C_OFF, HOT, CTR, RAW) = range(13)
 """Columns of the state record (:data:`sunsim.events.pixel.RECORD_FIELDS`, then the raw slot)."""
@@ -69,6 +68,9 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
 
     mn = jit(fmin, True)
     mx = jit(fmax, True)
+    expm1_small_c = jit(expm1_small, True)
+    expm1_neg_c = jit(expm1_neg, True)
+    band_halfwidth_c = jit(band_halfwidth, True)
     u01 = jit(uniform_scalar, False)
 
     def d_near(z, em1h, dt, tau, tau_h):
@@ -87,7 +89,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
     def cascade(lf0, b0, x0, x1, dt, inv_dt, tau, tau_h, em1h):
         """Scalar twin of :func:`sunsim.events.pixel.cascade_step` (same branches and operation order)."""
         a = dt / tau
-        em1 = -1.0 if a > EXPM1_FLOOR else math.expm1(-a)
+        em1 = expm1_neg_c(a)
         lf1 = x1 + (x1 - x0) * (em1 * (tau * inv_dt)) + (lf0 - x0) * (em1 + 1.0)
         z = dt / tau_h - a
         if abs(z) < 1.0:
@@ -103,7 +105,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
     def catch_up(lf, hp, l0, ch, gain, dark, tau_a, tau_b, tau_hp, dtc):
         """(l_f, b) after ``dtc`` [s] with the held input (constant ln I = l0)."""
         cur_h = np.float64(ch) * gain + dark
-        return cascade_c(lf, hp, l0, l0, dtc, 1.0 / dtc, tau_a / cur_h + tau_b, tau_hp, math.expm1(-dtc / tau_hp))
+        return cascade_c(lf, hp, l0, l0, dtc, 1.0 / dtc, tau_a / cur_h + tau_b, tau_hp, expm1_small_c(-dtc / tau_hp))
 
     catch_up_c = jit(catch_up, False)
 
@@ -198,7 +200,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
                 rec[p, RAW] = raw1
         else:
             if ramp_prev:
-                u0 = math.log(prev1 * gain + dark)
+                u0 = l0 if prev1 == ch else math.log(prev1 * gain + dark)  # the held input's ln, unless it moved on
                 xs = mn(u0, lsat)
             else:
                 u0 = math.log(raw0 * gain + dark) if raw0 > ch else l0
@@ -221,7 +223,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
                              and lf_hi - mn(hp, lf_lo) < ref + c_on)
                 nt = nsub
             nsub = mx(nsub, nt)
-        e1h = em1h if nsub == 1 else math.expm1(-(dt / nsub) / tau_hp)
+        e1h = em1h if nsub == 1 else expm1_small_c(-(dt / nsub) / tau_hp)
         beta = abs(u1 - u0) / dt  # the ramp's slope [ln/s]
         tb = t0
         xb = xs
@@ -242,7 +244,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
                                    cur1 if kq1 == nsub else 0.0, beta, lf, hp, ref, rel, tn, c_on, c_off,
                                    tau_a, tau_b, inv_tau_hp, sub_dt)
                 if tb != tce or ta != t0 + dt * (kq / nsub):  # not the whole coarse substep
-                    e1hk = math.expm1(-(tb - ta) / tau_hp)
+                    e1hk = expm1_small_c(-(tb - ta) / tau_hp)
             if tb == t1:
                 xb, curb, satb = l1, cur1, sat1
             else:
@@ -339,23 +341,15 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
             if not sat1 and rel <= t1 and gap > 0.0:
                 # the horizon over which the high-pass baseline may use a quarter of the smaller
                 # gap to a threshold, then the widest symmetric band ±d [ln] around l1
-                # (≤ defer_dlog) that keeps s strictly inside over it, by bisection
+                # (≤ defer_dlog) that keeps s strictly inside over it, in closed form
                 reach = mx(abs(lf - hp), abs(l1 - hp)) + defer_dlog
                 horizon = mn(DEFER_HORIZON, 0.25 * gap * tau_hp / reach)
                 drift = horizon * inv_tau_hp
-                d = defer_dlog
-                if not band_ok_c(lf, hp, l1, ref, c_on, c_off, d, drift):
-                    d_ok, d_bad = 0.0, d
-                    for _ in range(10):
-                        mid = 0.5 * (d_ok + d_bad)
-                        ok = band_ok_c(lf, hp, l1, ref, c_on, c_off, mid, drift)
-                        d_ok = mid if ok else d_ok
-                        d_bad = d_bad if ok else mid
-                    d = d_ok
-                d *= DEFER_SAFETY
+                d = mn(defer_dlog, band_halfwidth_c(lf, hp, l1, ref, c_on, c_off, drift)) * DEFER_SAFETY
                 if d > 0.0:
-                    hi = np.float32((math.exp(l1 + d) - dark) / gain)
-                    lo = np.float32(mx((math.exp(l1 - d) - dark) / gain, 0.0))
+                    ed = math.exp(d)  # e^(l1 ± d) = cur1 · e^±d
+                    hi = np.float32((cur1 * ed - dark) / gain)
+                    lo = np.float32(mx((cur1 / ed - dark) / gain, 0.0))
                     due = mn(due, t1 + horizon)
             tol_band = tol * (c1 + edark)
             # saturation folded into the band (as in sunsim.events.fast.process_step)

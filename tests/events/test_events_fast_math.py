@@ -34,7 +34,10 @@ def test_expm1_is_minus_one_beyond_the_floor():
     assert not_minus_one(np.array([30.0, 36.0])) == 2
 
 
-def test_the_shortcut_cascade_matches_the_full_call_bit_for_bit():
+def test_the_shortcut_cascade_matches_the_full_call_to_its_exponentials_rounding():
+    """``_cascade`` takes expm1(−a) from :func:`~sunsim.events.kernel_math.expm1_neg` (e^−a − 1
+    for a > 1, −1 beyond the floor): its low-pass output is the one with the library's expm1 to
+    the rounding of that one term (an ulp of em1, scaled by the terms it multiplies)."""
     import numba as nb
 
     from sunsim.events.fast import _cascade
@@ -43,22 +46,26 @@ def test_the_shortcut_cascade_matches_the_full_call_bit_for_bit():
     def full(lf0, b0, x0, x1, dt, tau, tau_h):
         a = dt / tau
         em1 = math.expm1(-a)
-        em1h = math.expm1(-dt / tau_h)
         lf1 = x1 + (x1 - x0) * (em1 * (tau * (1.0 / dt))) + (lf0 - x0) * (em1 + 1.0)
-        return lf1, em1h
+        return lf1
 
     @nb.njit
     def short(lf0, b0, x0, x1, dt, tau, tau_h):
-        return _cascade(lf0, b0, x0, x1, dt, 1.0 / dt, tau, tau_h, math.expm1(-dt / tau_h))
+        return _cascade(lf0, b0, x0, x1, dt, 1.0 / dt, tau, tau_h, math.expm1(-dt / tau_h))[0]
 
     rng = np.random.default_rng(1)
+    eps = np.finfo(np.float64).eps
+    exact = 0
     for _ in range(2000):
         lf0, b0, x0, x1 = rng.normal(0, 3, 4)
         dt = 10 ** rng.uniform(-5, -1)
         tau = 10 ** rng.uniform(-7, -3)
-        lf_full, _ = full(lf0, b0, x0, x1, dt, tau, 15.9)
-        lf_short, _ = short(lf0, b0, x0, x1, dt, tau, 15.9)
-        assert lf_full == lf_short or (math.isnan(lf_full) and math.isnan(lf_short))
+        lf_full = full(lf0, b0, x0, x1, dt, tau, 15.9)
+        lf_short = short(lf0, b0, x0, x1, dt, tau, 15.9)
+        scale = abs(x1) + abs(x1 - x0) * tau / dt + abs(lf0 - x0)
+        assert abs(lf_full - lf_short) <= 4 * eps * scale
+        exact += lf_full == lf_short
+    assert exact > 1000  # mostly the same bits: e^-a - 1 is correctly rounded there as often as not
 
 
 def test_the_band_check_gives_the_plain_flags_and_ratio():
