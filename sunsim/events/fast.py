@@ -93,7 +93,8 @@ def _exp_draw(key, pix, k):
 def _catch_up(lf, hp, l0, ch, gain, dark, tau_a, tau_b, tau_hp, dtc):
     """(l_f, b) after ``dtc`` [s] with the held input (constant ln I = l0)."""
     cur_h = np.float64(ch) * gain + dark
-    return _cascade(lf, hp, l0, l0, dtc, 1.0 / dtc, tau_a / cur_h + tau_b, tau_hp, _expm1_small(-dtc / tau_hp))
+    # constant input: the ramp terms vanish whatever 1/dtc is, so 0 is passed (no division)
+    return _cascade(lf, hp, l0, l0, dtc, 0.0, tau_a / cur_h + tau_b, tau_hp, _expm1_small(-dtc / tau_hp))
 
 
 @nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
@@ -286,6 +287,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     safe_seg_i = seg_safe.view(np.int64)
     band = defer_dlog > 0.0 and tol > 0.0  # deferral bands (a static tolerance is on)
     ramp_prev = defer_dlog > 0.0  # ramps start at the previous frame (deferred inputs were not held)
+    nt_step = int(math.ceil(dt / sub_dt)) if dt > sub_dt else 1  # substeps of sub_dt over the step
     rflat = rec.reshape(-1)  # the records flat, for prefetching their cache lines
     ncol = rec.shape[1]
     cs = 0  # the buffer slot holding this segment's candidates
@@ -371,7 +373,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                     nsub = min(int(math.ceil(dl / sub_dlog)), 100000)
                 adapt = False  # fine substeps only around a possible crossing (sunsim.events.substeps)
                 if dt > sub_dt and (c1 != ch or t_safe[p] <= t1):
-                    nt = int(math.ceil(dt / sub_dt))
+                    nt = nt_step
                     if nt > nsub and u0 == xs and u1 == l1 and not sat1:
                         # no saturation on the ramp: coarse substeps (nsub, from sub_dlog), fine
                         # ones only where a crossing is possible; none at all if a first-order
@@ -384,7 +386,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                         nt = nsub
                     nsub = max(nsub, nt)
                 e1h = em1h if nsub == 1 else _expm1_small(-(dt / nsub) / tau_hp)
-                beta = abs(u1 - u0) / dt  # the ramp's slope [ln/s]
+                beta = abs(u1 - u0) / dt if adapt else 0.0  # the ramp's slope [ln/s] (read by the adaptive substeps only)
                 tb = t0
                 xb = xs
                 curb = math.exp(xs) if adapt else 0.0

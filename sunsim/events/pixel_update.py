@@ -105,7 +105,8 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
     def catch_up(lf, hp, l0, ch, gain, dark, tau_a, tau_b, tau_hp, dtc):
         """(l_f, b) after ``dtc`` [s] with the held input (constant ln I = l0)."""
         cur_h = np.float64(ch) * gain + dark
-        return cascade_c(lf, hp, l0, l0, dtc, 1.0 / dtc, tau_a / cur_h + tau_b, tau_hp, expm1_small_c(-dtc / tau_hp))
+        # constant input: the ramp terms vanish whatever 1/dtc is, so 0 is passed (no division)
+        return cascade_c(lf, hp, l0, l0, dtc, 0.0, tau_a / cur_h + tau_b, tau_hp, expm1_small_c(-dtc / tau_hp))
 
     catch_up_c = jit(catch_up, False)
 
@@ -224,7 +225,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
                 nt = nsub
             nsub = mx(nsub, nt)
         e1h = em1h if nsub == 1 else expm1_small_c(-(dt / nsub) / tau_hp)
-        beta = abs(u1 - u0) / dt  # the ramp's slope [ln/s]
+        beta = abs(u1 - u0) / dt if adapt else 0.0  # the ramp's slope [ln/s] (read by the adaptive substeps only)
         tb = t0
         xb = xs
         curb = math.exp(xs) if adapt else 0.0

@@ -166,6 +166,12 @@ class Gimbal:
         if axis in self._jumps and self._jumps[axis][0].size:
             times, amps = self._jumps[axis]
             tau = self.cfg.vibration.jump_decay
+            if t.ndim == 0:  # one time (a frame): the same terms on scalars, summed in the same order
+                acc = out[()]
+                for tj, aj in zip(times, amps):
+                    dt = t[()] - tj
+                    acc = acc + (aj * np.exp(-dt / tau) if dt >= 0 else 0.0)
+                return np.asarray(acc)
             for tj, aj in zip(times, amps):
                 dt = t - tj
                 out += np.where(dt >= 0, aj * np.exp(-np.clip(dt, 0, None) / tau), 0.0)

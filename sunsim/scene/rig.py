@@ -21,6 +21,8 @@ def rot_x(angle_deg: np.ndarray | float) -> np.ndarray:
     """Rotation matrices (..., 3, 3) about x by ``angle_deg``; positive tilts +z towards −y (up)."""
     a = np.radians(np.asarray(angle_deg, dtype=np.float64))
     c, s = np.cos(a), np.sin(a)
+    if a.ndim == 0:  # one angle: the same numbers, without stacking 0-d arrays (a frame's sun vector)
+        return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
     o, z = np.ones_like(a), np.zeros_like(a)
     return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
 
@@ -29,6 +31,8 @@ def rot_y(angle_deg: np.ndarray | float) -> np.ndarray:
     """Rotation matrices (..., 3, 3) about y (down) by ``angle_deg``; positive turns +z towards +x."""
     a = np.radians(np.asarray(angle_deg, dtype=np.float64))
     c, s = np.cos(a), np.sin(a)
+    if a.ndim == 0:
+        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
     o, z = np.ones_like(a), np.zeros_like(a)
     return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
 
@@ -37,6 +41,8 @@ def rot_z(angle_deg: np.ndarray | float) -> np.ndarray:
     """Rotation matrices (..., 3, 3) about the optical axis z by ``angle_deg`` (x towards y)."""
     a = np.radians(np.asarray(angle_deg, dtype=np.float64))
     c, s = np.cos(a), np.sin(a)
+    if a.ndim == 0:
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     o, z = np.ones_like(a), np.zeros_like(a)
     return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
 
