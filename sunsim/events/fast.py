@@ -28,7 +28,10 @@ Per-pixel substeps (``sub_dlog``, ``sub_dt`` of :func:`process_step`): a frame-t
 can be long (a millisecond) while a pixel on the sun's rim sees its input change by several
 thresholds in it; that pixel alone is advanced in short substeps (the same arithmetic, its input
 linear in ln I between the frames), so the timing bound of :mod:`sunsim.events.simulator`
-holds per pixel, not per frame. With one substep the arithmetic is the reference's.
+holds per pixel, not per frame. With one substep the arithmetic is the reference's. Where the
+a-priori bound of :func:`~sunsim.events.substeps.substep_end` would split a coarse substep, it is
+still taken whole if its result proves that no threshold was reached inside it
+(:func:`~sunsim.events.kernel_math.stays_inside`: both ends inside, the signal monotone).
 
 Events are buffered in row-major pixel order and sorted by :func:`pack_sorted`. A pixel
 emitting more than :data:`PIXEL_MAX` events in one step is reported as an error (the step
@@ -43,7 +46,7 @@ import numba as nb
 import numpy as np
 
 from sunsim.events.fast_check import SEG, check_segments, n_segments
-from sunsim.events.kernel_math import EXPM1_FLOOR, band_halfwidth, expm1_neg, expm1_small
+from sunsim.events.kernel_math import EXPM1_FLOOR, band_halfwidth, expm1_neg, expm1_small, stays_inside
 from sunsim.events.pixel import SAFETY
 from sunsim.events.prefetch import prefetch
 from sunsim.events.rng import uniform_scalar
@@ -74,6 +77,7 @@ _substep_end = nb.njit(cache=True, nogil=True, inline="always", error_model="num
 _expm1_small = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(expm1_small)
 _expm1_neg = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(expm1_neg)
 _band_halfwidth = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(band_halfwidth)
+_stays_inside = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(stays_inside)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -393,6 +397,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                 tau = 0.0
                 kq = 0
                 nit = 0
+                lf_c = hp_c = cur_c = 0.0
                 while tb < t1:
                     nit += 1
                     ta = tb
@@ -401,11 +406,24 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                     tce = t1 if kq1 == nsub else t0 + dt * (kq1 / nsub)  # the coarse substep's end
                     tb = tce
                     e1hk = e1h
+                    whole = False  # the coarse substep taken whole after the fact (lf_c, hp_c, cur_c)
                     if adapt:
                         tb = _substep_end(ta, tce, xa, curb, l1 if kq1 == nsub else u0 + (u1 - u0) * (kq1 / nsub),
                                           cur1 if kq1 == nsub else 0.0, beta, lf, hp, ref, rel, tn, c_on, c_off,
                                           tau_a, tau_b, inv_tau_hp, sub_dt)
-                        if tb != tce or ta != t0 + dt * (kq / nsub):  # not the whole coarse substep
+                        start = ta == t0 + dt * (kq / nsub)
+                        if tb < tce and start and rel <= ta and tn > tce:
+                            # the bound could not rule out a crossing: take the coarse substep whole
+                            # anyway if its result shows none can have happened (kernel_math.stays_inside)
+                            x_c = l1 if kq1 == nsub else u0 + (u1 - u0) * (kq1 / nsub)
+                            cur_c = cur1 if kq1 == nsub else math.exp(x_c)
+                            tau_c = tau_a / cur_c + tau_b
+                            dt_c = tce - ta
+                            lf_c, hp_c = _cascade(lf, hp, xa, x_c, dt_c, 1.0 / dt_c, tau_c, tau_hp, e1h)
+                            if _stays_inside(lf, hp, xa, x_c, dt_c, tau_c, lf_c, hp_c, ref, c_on, c_off, inv_tau_hp):
+                                tb = tce
+                                whole = True
+                        if tb != tce or not start:  # not the whole coarse substep
                             e1hk = _expm1_small(-(tb - ta) / tau_hp)
                     if tb == t1:
                         xb, curb, satb = l1, cur1, sat1
@@ -414,7 +432,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                         ub = u0 + (u1 - u0) * g
                         satb = ub >= lsat
                         xb = lsat if satb else ub
-                        curb = csat if satb else math.exp(xb)
+                        curb = cur_c if whole else (csat if satb else math.exp(xb))
                     if tb == tce:
                         kq = kq1
                     dtk = tb - ta
@@ -438,7 +456,10 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                             tn = ta + (tn - ta) * (r0 / r1)
                         r0 = r1
                     tau = tau_a / curb + tau_b
-                    lf1, hp1 = _cascade(lf, hp, xa, xb, dtk, inv_dtk, tau, tau_hp, e1hk)
+                    if whole:  # the same numbers, computed above
+                        lf1, hp1 = lf_c, hp_c
+                    else:
+                        lf1, hp1 = _cascade(lf, hp, xa, xb, dtk, inv_dtk, tau, tau_hp, e1hk)
                     s0 = lf - hp
                     s1 = lf1 - hp1
                     ds = s1 - s0

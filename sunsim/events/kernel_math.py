@@ -14,7 +14,9 @@ arithmetic (the call spills the kernel's live registers), so
 - :func:`expm1_neg` takes expm1(−a) of the low-pass filter (a = Δt/τ, 1–40 for a substep of a
   bright pixel) as e^−a − 1, exact to the last bit or one ulp where no cancellation is possible;
 - :func:`band_halfwidth` solves the deferral band's condition in closed form instead of
-  bisecting it (:func:`sunsim.events.fast.process_step`).
+  bisecting it (:func:`sunsim.events.fast.process_step`);
+- :func:`stays_inside` proves, after the fact, that a substep taken whole held no threshold
+  crossing, where the a-priori bound of :func:`sunsim.events.substeps.substep_end` could not.
 
 tests/events/test_events_kernel_math.py checks each against its definition.
 """
@@ -23,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["EXPM1_FLOOR", "EXPM1_SMALL", "band_halfwidth", "expm1_neg", "expm1_small"]
+__all__ = ["EXPM1_FLOOR", "EXPM1_SMALL", "band_halfwidth", "expm1_neg", "expm1_small", "stays_inside"]
 
 EXPM1_FLOOR = 40.0
 """Beyond this a, expm1(−a) is −1.0 exactly (e^−a < 2^−54, half an ulp of 1; glibc returns −1.0
@@ -86,3 +88,31 @@ def band_halfwidth(lf: float, hp: float, l_in: float, ref: float, con: float, co
         v = (lf - hp - bot) * inv_d - r  # lo = l_f, M = r + d
         d = v if v < d else d
     return d if d > 0.0 else 0.0
+
+
+def stays_inside(lf: float, hp: float, xa: float, xb: float, dt: float, tau: float, lf1: float, hp1: float,
+                 ref: float, con: float, coff: float, inv_tau_hp: float) -> bool:
+    """True if the signal s = l_f − b provably stays strictly between the thresholds
+    (ref − c_off, ref + c_on) [ln] over a substep of ``dt`` [s] in which the input ramps
+    linearly from ``xa`` to ``xb`` [ln] under the low-pass time constant ``tau`` [s], from the
+    state (``lf``, ``hp``) to (``lf1``, ``hp1``) [ln] (the cascade's result for that substep).
+
+    Both ends inside, and s monotone in between: with the lag e = l_f − x starting at
+    e₀ = lf − xa and the ramp's slope β, dl_f/dt = β − (β + e₀/τ)·e^(−t/τ) is linear in
+    e^(−t/τ), so it keeps its sign if it has the same one at both ends, and while s is inside
+    the baseline moves at |db/dt| = |s|/τ_hp < max(|ref + c_on|, |ref − c_off|)/τ_hp; if
+    |dl_f/dt| exceeds that at both ends, ds/dt keeps its sign over the substep. Where this
+    holds, one substep is what the fine substeps would have found too: no event in it.
+    """
+    s0 = lf - hp - ref
+    s1 = lf1 - hp1 - ref
+    if not (-coff < s0 < con and -coff < s1 < con):
+        return False
+    beta = (xb - xa) / dt
+    k = beta + (lf - xa) / tau
+    d0 = beta - k  # dl_f/dt at the start (e^0 = 1)
+    d1 = beta - k * math.exp(-dt / tau)  # at the end
+    a_on = abs(ref + con)
+    a_off = abs(ref - coff)
+    hb = (a_on if a_on > a_off else a_off) * inv_tau_hp
+    return (d0 > hb and d1 > hb) or (d0 < -hb and d1 < -hb)

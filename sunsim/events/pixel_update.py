@@ -26,7 +26,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from sunsim.events.kernel_math import band_halfwidth, expm1_neg, expm1_small
+from sunsim.events.kernel_math import band_halfwidth, expm1_neg, expm1_small, stays_inside
 from sunsim.events.pixel import SAFETY
 from sunsim.events.rng import uniform_scalar
 from sunsim.events.substeps import substep_end
@@ -71,6 +71,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
     expm1_small_c = jit(expm1_small, True)
     expm1_neg_c = jit(expm1_neg, True)
     band_halfwidth_c = jit(band_halfwidth, True)
+    stays_inside_c = jit(stays_inside, True)
     u01 = jit(uniform_scalar, False)
 
     def d_near(z, em1h, dt, tau, tau_h):
@@ -232,6 +233,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
         tau = 0.0
         kq = 0
         nit = 0
+        lf_c = hp_c = cur_c = 0.0
         while tb < t1:
             nit += 1
             ta = tb
@@ -240,11 +242,22 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
             tce = t1 if kq1 == nsub else t0 + dt * (kq1 / nsub)  # the coarse substep's end
             tb = tce
             e1hk = e1h
+            whole = False  # the coarse substep taken whole after the fact (as in sunsim.events.fast)
             if adapt:
                 tb = substep_end_c(ta, tce, xa, curb, l1 if kq1 == nsub else u0 + (u1 - u0) * (kq1 / nsub),
                                    cur1 if kq1 == nsub else 0.0, beta, lf, hp, ref, rel, tn, c_on, c_off,
                                    tau_a, tau_b, inv_tau_hp, sub_dt)
-                if tb != tce or ta != t0 + dt * (kq / nsub):  # not the whole coarse substep
+                start = ta == t0 + dt * (kq / nsub)
+                if tb < tce and start and rel <= ta and tn > tce:
+                    x_c = l1 if kq1 == nsub else u0 + (u1 - u0) * (kq1 / nsub)
+                    cur_c = cur1 if kq1 == nsub else math.exp(x_c)
+                    tau_c = tau_a / cur_c + tau_b
+                    dt_c = tce - ta
+                    lf_c, hp_c = cascade_c(lf, hp, xa, x_c, dt_c, 1.0 / dt_c, tau_c, tau_hp, e1h)
+                    if stays_inside_c(lf, hp, xa, x_c, dt_c, tau_c, lf_c, hp_c, ref, c_on, c_off, inv_tau_hp):
+                        tb = tce
+                        whole = True
+                if tb != tce or not start:  # not the whole coarse substep
                     e1hk = expm1_small_c(-(tb - ta) / tau_hp)
             if tb == t1:
                 xb, curb, satb = l1, cur1, sat1
@@ -253,7 +266,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
                 ub = u0 + (u1 - u0) * g
                 satb = ub >= lsat
                 xb = lsat if satb else ub
-                curb = csat if satb else math.exp(xb)
+                curb = cur_c if whole else (csat if satb else math.exp(xb))
             if tb == tce:
                 kq = kq1
             dtk = tb - ta
@@ -277,7 +290,10 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
                     tn = ta + (tn - ta) * (r0 / r1)
                 r0 = r1
             tau = tau_a / curb + tau_b
-            lf1, hp1 = cascade_c(lf, hp, xa, xb, dtk, inv_dtk, tau, tau_hp, e1hk)
+            if whole:  # the same numbers, computed above
+                lf1, hp1 = lf_c, hp_c
+            else:
+                lf1, hp1 = cascade_c(lf, hp, xa, xb, dtk, inv_dtk, tau, tau_hp, e1hk)
             s0 = lf - hp
             s1 = lf1 - hp1
             ds = s1 - s0

@@ -23,8 +23,10 @@ drifts); every pixel that needs it is advanced in its own substeps (``max_dlog``
 ``timing_tolerance`` long while it may fire), its input a linear ramp in ln I between frames, so
 the bound below holds per substep. Only substeps that may contain a crossing need that length:
 the fast path takes a substep whole when a bound on the filtered signal's rate proves that no
-threshold is reached in it, and jumps to just before the earliest possible crossing
-(:mod:`sunsim.events.substeps`), so fine substeps sit only around crossings. The ramp adds the error of linearising ln I over a whole frame
+threshold is reached in it, or when the substep's own result shows the signal monotone and
+inside the thresholds throughout (:func:`sunsim.events.kernel_math.stays_inside`), and
+otherwise jumps to just before the earliest possible crossing (:mod:`sunsim.events.substeps`),
+so fine substeps sit only around crossings. The ramp adds the error of linearising ln I over a whole frame
 (ε ≲ frame_dlog²/32 ln for a blurred edge): measured against 5 µs fixed steps on a moving spot
 (tests/events/test_events_frames.py), median 6–10 µs, 99 % of rim events within the timing
 tolerance, none later than one frame (slow, dim photoreceptors in the trailing relaxation), with

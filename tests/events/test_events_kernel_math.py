@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from sunsim.events.kernel_math import EXPM1_FLOOR, EXPM1_SMALL, band_halfwidth, expm1_neg, expm1_small
+from sunsim.events.kernel_math import EXPM1_FLOOR, EXPM1_SMALL, band_halfwidth, expm1_neg, expm1_small, stays_inside
 
 
 def _ulps(a: float, b: float) -> float:
@@ -105,3 +105,51 @@ def test_band_halfwidth_compiles_to_the_same_numbers():
         assert e_small(v) == expm1_small(v)
     for v in rng.uniform(0, 45, 2000):
         assert e_neg(v) == expm1_neg(v)
+
+
+def test_stays_inside_only_where_the_signal_never_reaches_a_threshold():
+    """Wherever :func:`stays_inside` says a substep held no crossing, the exact solution of the
+    filter cascade (constant τ, linear ramp) sampled at 400 times inside it keeps the signal
+    strictly between the thresholds; and it says so for most such substeps of a steady drift."""
+    nb = pytest.importorskip("numba")
+    from sunsim.events.fast import _cascade
+
+    tau_h = 15.915494309189533
+
+    @nb.njit
+    def inside_throughout(lf, hp, xa, xb, dt, tau, ref, con, coff, n):
+        for i in range(1, n + 1):
+            t = dt * i / n
+            x = xa + (xb - xa) * (i / n)
+            lf1, hp1 = _cascade(lf, hp, xa, x, t, 1.0 / t, tau, tau_h, math.expm1(-t / tau_h))
+            s = lf1 - hp1 - ref
+            if not (-coff < s < con):
+                return False
+        return True
+
+    rng = np.random.default_rng(4)
+    said = crossed = steady = steady_said = 0
+    for _ in range(6000):
+        ref = rng.normal(0, 0.3)
+        con, coff = rng.uniform(0.1, 0.3, 2)
+        hp = rng.normal(0, 1)
+        s0 = rng.uniform(-coff, con) * 0.999
+        lf = hp + ref + s0
+        tau = 10 ** rng.uniform(-5, -3.5)
+        dt = 10 ** rng.uniform(-4, -3)
+        slope = rng.normal(0, 300)  # [ln/s]
+        lag = -slope * tau if rng.random() < 0.7 else rng.normal(0, 0.05)  # settled behind the ramp, or not
+        xa = lf - lag
+        xb = xa + slope * dt
+        lf1, hp1 = _cascade(lf, hp, xa, xb, dt, 1.0 / dt, tau, tau_h, math.expm1(-dt / tau_h))
+        ok = stays_inside(lf, hp, xa, xb, dt, tau, lf1, hp1, ref, con, coff, 1.0 / tau_h)
+        truth = inside_throughout(lf, hp, xa, xb, dt, tau, ref, con, coff, 400)
+        if ok:
+            said += 1
+            assert truth
+        crossed += not truth
+        if truth and lag == -slope * tau and abs(slope) > 1.0:
+            steady += 1
+            steady_said += ok
+    assert said > 1000 and crossed > 500  # both kinds of substep were drawn
+    assert steady_said > 0.9 * steady  # a settled low-pass on a steady ramp is recognised
