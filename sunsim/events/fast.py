@@ -46,7 +46,7 @@ import numba as nb
 import numpy as np
 
 from sunsim.events.fast_check import SEG, check_segments, n_segments
-from sunsim.events.kernel_math import EXPM1_FLOOR, band_halfwidth, expm1_neg, expm1_small, stays_inside
+from sunsim.events.kernel_math import EXPM1_FLOOR, band_halfwidth, coarse_end, expm1_neg, expm1_small, stays_inside
 from sunsim.events.pixel import SAFETY
 from sunsim.events.prefetch import prefetch
 from sunsim.events.rng import uniform_scalar
@@ -78,6 +78,7 @@ _expm1_small = nb.njit(cache=True, nogil=True, inline="always", error_model="num
 _expm1_neg = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(expm1_neg)
 _band_halfwidth = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(band_halfwidth)
 _stays_inside = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(stays_inside)
+_coarse_end = nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")(coarse_end)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -397,7 +398,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                 tau = 0.0
                 kq = 0
                 nit = 0
-                lf_c = hp_c = cur_c = 0.0
+                lf_c = hp_c = cur_c = x_c = 0.0
                 while tb < t1:
                     nit += 1
                     ta = tb
@@ -408,19 +409,16 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                     e1hk = e1h
                     whole = False  # the coarse substep taken whole after the fact (lf_c, hp_c, cur_c)
                     if adapt:
-                        tb = _substep_end(ta, tce, xa, curb, l1 if kq1 == nsub else u0 + (u1 - u0) * (kq1 / nsub),
-                                          cur1 if kq1 == nsub else 0.0, beta, lf, hp, ref, rel, tn, c_on, c_off,
+                        x_c, cur_c = _coarse_end(kq1, nsub, l1, cur1, u0, u1)  # the coarse substep's end
+                        tb = _substep_end(ta, tce, xa, curb, x_c, cur_c, beta, lf, hp, ref, rel, tn, c_on, c_off,
                                           tau_a, tau_b, inv_tau_hp, sub_dt)
                         start = ta == t0 + dt * (kq / nsub)
                         if tb < tce and start and rel <= ta and tn > tce:
-                            # the bound could not rule out a crossing: take the coarse substep whole
-                            # anyway if its result shows none can have happened (kernel_math.stays_inside)
-                            x_c = l1 if kq1 == nsub else u0 + (u1 - u0) * (kq1 / nsub)
-                            cur_c = cur1 if kq1 == nsub else math.exp(x_c)
+                            # the bound could not rule out a crossing: take the coarse substep whole anyway if
+                            # its result shows that none can have happened (kernel_math.stays_inside)
                             tau_c = tau_a / cur_c + tau_b
-                            dt_c = tce - ta
-                            lf_c, hp_c = _cascade(lf, hp, xa, x_c, dt_c, 1.0 / dt_c, tau_c, tau_hp, e1h)
-                            if _stays_inside(lf, hp, xa, x_c, dt_c, tau_c, lf_c, hp_c, ref, c_on, c_off, inv_tau_hp):
+                            lf_c, hp_c = _cascade(lf, hp, xa, x_c, tce - ta, 1.0 / (tce - ta), tau_c, tau_hp, e1h)
+                            if _stays_inside(lf, hp, xa, x_c, tce - ta, tau_c, lf_c, hp_c, ref, c_on, c_off, inv_tau_hp):
                                 tb = tce
                                 whole = True
                         if tb != tce or not start:  # not the whole coarse substep

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["EXPM1_FLOOR", "EXPM1_SMALL", "band_halfwidth", "expm1_neg", "expm1_small", "stays_inside"]
+__all__ = ["EXPM1_FLOOR", "EXPM1_SMALL", "band_halfwidth", "expm1_neg", "coarse_end", "expm1_small", "stays_inside"]
 
 EXPM1_FLOOR = 40.0
 """Beyond this a, expm1(−a) is −1.0 exactly (e^−a < 2^−54, half an ulp of 1; glibc returns −1.0
@@ -88,6 +88,15 @@ def band_halfwidth(lf: float, hp: float, l_in: float, ref: float, con: float, co
         v = (lf - hp - bot) * inv_d - r  # lo = l_f, M = r + d
         d = v if v < d else d
     return d if d > 0.0 else 0.0
+
+
+def coarse_end(kq1: int, nsub: int, l1: float, cur1: float, u0: float, u1: float) -> tuple[float, float]:
+    """ln I [ln] and photocurrent [A] at the end of coarse substep ``kq1`` of ``nsub`` on the
+    ramp from ``u0`` to ``u1`` [ln] (the last one ends at the step's input ``l1``, ``cur1``)."""
+    if kq1 == nsub:
+        return l1, cur1
+    x = u0 + (u1 - u0) * (kq1 / nsub)
+    return x, math.exp(x)
 
 
 def stays_inside(lf: float, hp: float, xa: float, xb: float, dt: float, tau: float, lf1: float, hp1: float,

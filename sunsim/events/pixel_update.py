@@ -26,7 +26,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from sunsim.events.kernel_math import band_halfwidth, expm1_neg, expm1_small, stays_inside
+from sunsim.events.kernel_math import band_halfwidth, coarse_end, expm1_neg, expm1_small, stays_inside
 from sunsim.events.pixel import SAFETY
 from sunsim.events.rng import uniform_scalar
 from sunsim.events.substeps import substep_end
@@ -72,6 +72,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
     expm1_neg_c = jit(expm1_neg, True)
     band_halfwidth_c = jit(band_halfwidth, True)
     stays_inside_c = jit(stays_inside, True)
+    coarse_end_c = jit(coarse_end, True)
     u01 = jit(uniform_scalar, False)
 
     def d_near(z, em1h, dt, tau, tau_h):
@@ -233,7 +234,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
         tau = 0.0
         kq = 0
         nit = 0
-        lf_c = hp_c = cur_c = 0.0
+        lf_c = hp_c = cur_c = x_c = 0.0
         while tb < t1:
             nit += 1
             ta = tb
@@ -244,17 +245,16 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
             e1hk = e1h
             whole = False  # the coarse substep taken whole after the fact (as in sunsim.events.fast)
             if adapt:
-                tb = substep_end_c(ta, tce, xa, curb, l1 if kq1 == nsub else u0 + (u1 - u0) * (kq1 / nsub),
-                                   cur1 if kq1 == nsub else 0.0, beta, lf, hp, ref, rel, tn, c_on, c_off,
+                x_c, cur_c = coarse_end_c(kq1, nsub, l1, cur1, u0, u1)  # the coarse substep's end
+                tb = substep_end_c(ta, tce, xa, curb, x_c, cur_c, beta, lf, hp, ref, rel, tn, c_on, c_off,
                                    tau_a, tau_b, inv_tau_hp, sub_dt)
                 start = ta == t0 + dt * (kq / nsub)
                 if tb < tce and start and rel <= ta and tn > tce:
-                    x_c = l1 if kq1 == nsub else u0 + (u1 - u0) * (kq1 / nsub)
-                    cur_c = cur1 if kq1 == nsub else math.exp(x_c)
+                    # the bound could not rule out a crossing: take the coarse substep whole anyway if
+                    # its result shows that none can have happened (kernel_math.stays_inside)
                     tau_c = tau_a / cur_c + tau_b
-                    dt_c = tce - ta
-                    lf_c, hp_c = cascade_c(lf, hp, xa, x_c, dt_c, 1.0 / dt_c, tau_c, tau_hp, e1h)
-                    if stays_inside_c(lf, hp, xa, x_c, dt_c, tau_c, lf_c, hp_c, ref, c_on, c_off, inv_tau_hp):
+                    lf_c, hp_c = cascade_c(lf, hp, xa, x_c, tce - ta, 1.0 / (tce - ta), tau_c, tau_hp, e1h)
+                    if stays_inside_c(lf, hp, xa, x_c, tce - ta, tau_c, lf_c, hp_c, ref, c_on, c_off, inv_tau_hp):
                         tb = tce
                         whole = True
                 if tb != tce or not start:  # not the whole coarse substep
