@@ -407,7 +407,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                     tce = t1 if kq1 == nsub else t0 + dt * (kq1 / nsub)  # the coarse substep's end
                     tb = tce
                     e1hk = e1h
-                    whole = False  # the coarse substep taken whole after the fact (lf_c, hp_c, cur_c)
+                    whole = False  # the coarse substep taken whole after the fact (its result: lf_c, hp_c)
                     if adapt:
                         x_c, cur_c = _coarse_end(kq1, nsub, l1, cur1, u0, u1)  # the coarse substep's end
                         tb = _substep_end(ta, tce, xa, curb, x_c, cur_c, beta, lf, hp, ref, rel, tn, c_on, c_off,
@@ -430,7 +430,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
                         ub = u0 + (u1 - u0) * g
                         satb = ub >= lsat
                         xb = lsat if satb else ub
-                        curb = cur_c if whole else (csat if satb else math.exp(xb))
+                        curb = cur_c if adapt and tb == tce else (csat if satb else math.exp(xb))  # coarse_end's, when it ends there
                     if tb == tce:
                         kq = kq1
                     dtk = tb - ta

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["EXPM1_FLOOR", "EXPM1_SMALL", "band_halfwidth", "expm1_neg", "coarse_end", "expm1_small", "stays_inside"]
+__all__ = ["EXPM1_FLOOR", "EXPM1_SMALL", "band_halfwidth", "coarse_end", "expm1_neg", "expm1_small", "stays_inside"]
 
 EXPM1_FLOOR = 40.0
 """Beyond this a, expm1(−a) is −1.0 exactly (e^−a < 2^−54, half an ulp of 1; glibc returns −1.0

@@ -55,7 +55,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
     ``emit(ox, oy, ot, op, oq, cnt, n, x, y, t_us, pol, pix, k) -> n`` stores event ``k`` of
     pixel ``pix`` at ``(x, y)``, time ``t_us`` [µs], polarity ``pol`` (0/1); ``n`` is the
     caller's running count (returned advanced). Returns a namespace with ``u01``, ``d_near``,
-    ``exp_draw``, ``cascade``, ``catch_up``, ``band_ok``, ``safe`` and ``update``.
+    ``exp_draw``, ``cascade``, ``catch_up``, ``safe`` and ``update``.
     """
     def fmin(a, b):
         """min(a, b) as Python evaluates it (a unless b < a); numba's builtin takes ``*args``,
@@ -111,16 +111,6 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
         return cascade_c(lf, hp, l0, l0, dtc, 0.0, tau_a / cur_h + tau_b, tau_hp, expm1_small_c(-dtc / tau_hp))
 
     catch_up_c = jit(catch_up, False)
-
-    def band_ok(lf, hp, l_in, ref, con, coff, d, drift):
-        """True if no input inside [l_in − d, l_in + d] [ln] can make the pixel fire within the
-        deferral horizon (see :func:`sunsim.events.fast.process_step`)."""
-        lo = mn(lf, l_in - d)
-        hi = mx(lf, l_in + d)
-        dh = mx(abs(lo - hp), abs(hi - hp)) * drift
-        return (lo - (hp + dh) > ref - coff) & (hi - (hp - dh) < ref + con)
-
-    band_ok_c = jit(band_ok, True)
 
     def safe(lf, l_in, hp, ref, rel, con, coff, tau, inv_tau_hp, sat, t1):
         """Scalar twin of :func:`sunsim.events.pixel.safe_time`."""
@@ -266,7 +256,7 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
                 ub = u0 + (u1 - u0) * g
                 satb = ub >= lsat
                 xb = lsat if satb else ub
-                curb = cur_c if whole else (csat if satb else math.exp(xb))
+                curb = cur_c if adapt and tb == tce else (csat if satb else math.exp(xb))  # coarse_end's, when it ends there
             if tb == tce:
                 kq = kq1
             dtk = tb - ta
@@ -384,4 +374,4 @@ def compile_update(jit: Jit, emit: Callable) -> SimpleNamespace:
         return n, 0, ts, due, e_lo, e_hi, n_sig, n_noise, ds_fire, nit
 
     return SimpleNamespace(mn=mn, mx=mx, u01=u01, d_near=d_near_c, exp_draw=exp_draw_c, cascade=cascade_c, catch_up=catch_up_c,
-                           band_ok=band_ok_c, safe=safe_c, update=jit(update, False))
+                           safe=safe_c, update=jit(update, False))

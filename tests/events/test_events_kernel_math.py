@@ -48,11 +48,11 @@ def test_expm1_neg_is_within_an_ulp_and_exact_past_the_floor():
 
 
 def _band_ok(lf, hp, l_in, ref, con, coff, d, drift):
-    """The band condition as the fast path states it (sunsim.events.fast._band_ok), in Python."""
-    lo = min(lf, l_in - d)
-    hi = max(lf, l_in + d)
-    dh = max(abs(lo - hp), abs(hi - hp)) * drift
-    return (lo - (hp + dh) > ref - coff) and (hi - (hp - dh) < ref + con)
+    """The band condition as the fast path states it (sunsim.events.fast._band_ok)."""
+    pytest.importorskip("numba")
+    from sunsim.events.fast import _band_ok as band_ok
+
+    return bool(band_ok(lf, hp, l_in, ref, con, coff, d, drift))
 
 
 def _random_state(rng):
