@@ -14,9 +14,12 @@ matter:
    at ``t_last`` and is first advanced analytically (constant input: exact exponentials, no
    events possible by construction) when next touched.
 
-Each visited segment is handled in three passes — a branch-free candidate pass, the scalar
-updates of the candidates, and branch-free minima of ``t_due``/``t_safe`` (taken on the int64
-bit patterns: times are ≥ 0, and float min reductions do not vectorise in numba).
+Each visited segment is handled in three passes — a branch-free candidate pass that sets one bit
+per candidate in a 64-bit mask (vectorised), the scalar updates of the candidates, visited from
+the mask's set bits (:func:`~sunsim.events.intrinsics.lowest_bit`; a test of each of the 64
+pixels mispredicted about twice per candidate), and branch-free minima of ``t_due``/``t_safe``
+(taken on the int64 bit patterns: times are ≥ 0, and float min reductions do not vectorise in
+numba).
 
 Differences from the reference: float rounding only (exponentials composed over skipped steps
 instead of step by step), so event times agree to ±1 µs and counts match except at exact ties;
@@ -48,7 +51,7 @@ import numpy as np
 from sunsim.events.fast_check import SEG, check_segments, n_segments
 from sunsim.events.kernel_math import EXPM1_FLOOR, band_halfwidth, coarse_end, expm1_neg, expm1_small, stays_inside
 from sunsim.events.pixel import SAFETY
-from sunsim.events.prefetch import prefetch
+from sunsim.events.intrinsics import lowest_bit, prefetch
 from sunsim.events.rng import uniform_scalar
 from sunsim.events.substeps import substep_end
 
@@ -153,80 +156,6 @@ def _safe(lf, l_in, hp, ref, rel, con, coff, tau, inv_tau_hp, sat, t1):
     return t1 + SAFETY * min(ref + con - s, s - (ref - coff)) / rate
 
 
-@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _next_visit(changed, seg_next, t1, sg, stop):
-    """The first segment from ``sg`` (before ``stop``) to visit at ``t1``: changed, or due."""
-    while sg < stop and not changed[sg] and seg_next[sg] > t1:
-        sg += 1
-    return sg
-
-
-@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _candidates(e1, e_held, t_due, e_lo, e_hi, b, w, band, full, t1, tol, esat, edark, c_new, cand):
-    """Pass A of :func:`process_step` (branch-free) over pixels b..b+w−1: the new input
-    ``c_new`` each pixel takes and whether it is a candidate for an update (``cand``). Reads
-    only, so it may run a segment ahead of the updates."""
-    vh = e_held[b:b + w]
-    vd = t_due[b:b + w]
-    if band:
-        ve = e1[b:b + w]
-        vlo = e_lo[b:b + w]
-        vhi = e_hi[b:b + w]
-        for j in range(w):
-            ch = vh[j]
-            cn = min(ve[j], esat) + np.float32(0.0)
-            satch = (cn >= esat) != (ch >= esat)
-            outside = (cn < vlo[j]) | (cn > vhi[j]) | satch
-            due = vd[j] <= t1
-            moved = outside | (due & ((abs(cn - ch) > tol * (ch + edark)) | satch))
-            c_new[j] = cn if moved else ch
-            cand[j] = outside | due
-    elif full:
-        ve = e1[b:b + w]
-        for j in range(w):
-            ch = vh[j]
-            cn = min(ve[j], esat) + np.float32(0.0)  # folds -0.0 to +0.0
-            moved = (abs(cn - ch) > tol * (ch + edark)) | ((cn >= esat) != (ch >= esat))  # saturation is never deferred
-            c_new[j] = cn if moved else ch
-            cand[j] = moved | (vd[j] <= t1)
-    else:
-        for j in range(w):
-            c_new[j] = vh[j]
-            cand[j] = vd[j] <= t1
-
-
-@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _prefetch_segment(rflat, ncol, e_prev, t_safe, b, w, cand, ramp_prev):
-    """Start loading what the updates of pixels b..b+w−1 will read: each candidate's state record
-    (its first, middle and last column: every cache line of the row) and the segment's
-    ``t_safe`` (and ``e_prev`` when the ramps start there)."""
-    for j in range(w):
-        if cand[j]:
-            q = (b + j) * ncol
-            prefetch(rflat, q)
-            prefetch(rflat, q + ncol // 2)
-            prefetch(rflat, q + ncol - 1)
-    for k in range(0, w, 8):
-        prefetch(t_safe, b + k)
-    if ramp_prev:
-        for k in range(0, w, 16):
-            prefetch(e_prev, b + k)
-
-
-@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _prefetch_inputs(e1, e_held, t_due, e_lo, e_hi, b, band):
-    """Start loading what :func:`_candidates` reads of the segment starting at pixel ``b``."""
-    n = min(b + SEG, e1.size)
-    for i in range(b, n, 16):  # float32: 16 per 64-byte line
-        prefetch(e1, i)
-        prefetch(e_held, i)
-        if band:
-            prefetch(e_lo, i)
-            prefetch(e_hi, i)
-    for i in range(b, n, 8):
-        prefetch(t_due, i)
-
-
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, prm, width, height,
                  changed, seg_next, seg_safe, ox, oy, ot, op, n, seg_start, stats, sub_dlog, sub_dt,
@@ -269,8 +198,10 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     0, as in a run's last step). With ``defer_dlog`` ≤ 0 the ramp starts at the held input, as
     the reference does.
 
-    The pixel update is written out inline (not as a function taking arrays): numba reference-
-    counts array arguments of calls, which would cost more than the update itself.
+    The pixel update and the segment passes are written out inline (no function taking arrays,
+    no slices): numba reference-counts every array argument of a call, inlined or not, and every
+    slice, with an atomic increment and decrement (~50 per visited segment with the passes as
+    helpers).
     """
     nsx = (width + SEG - 1) // SEG
     cap = ox.size
@@ -282,9 +213,7 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     csat = np.float64(esat) * gain + dark
     lsat = math.log(csat)
     esat_below = np.float32(np.float64(esat) * (1.0 - 2.0 ** -24))  # the float32 just below E_sat
-    c_new2 = np.empty((2, SEG), np.float32)  # this segment's and the next one's new inputs and candidates
-    cand2 = np.empty((2, SEG), np.bool_)
-    due_row = t_due
+    cmask = np.zeros(2, np.uint64)  # candidate masks (bit j: pixel j of the segment), this segment's and the next one's
     due_i = t_due.view(np.int64)
     safe_i = t_safe.view(np.int64)
     inf_i = np.int64(0x7FF0000000000000)
@@ -295,10 +224,15 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
     nt_step = int(math.ceil(dt / sub_dt)) if dt > sub_dt else 1  # substeps of sub_dt over the step
     rflat = rec.reshape(-1)  # the records flat, for prefetching their cache lines
     ncol = rec.shape[1]
-    cs = 0  # the buffer slot holding this segment's candidates
+    # segments: ``sg`` is visited now, ``nxt`` next and ``after`` then; indices are uint64 rather
+    # than slices (no reference counts, see the docstring; no wrap-around test, so the loops
+    # vectorise)
+    cs = 0  # the slot of cmask holding this segment's candidates
     pre = -1  # the segment whose candidates were found ahead (in slot cs)
     after = -1  # the visited segment after the next one, once found
-    sg = _next_visit(changed, seg_next, t1, seg_start, seg_stop)
+    sg = seg_start
+    while sg < seg_stop and not changed[sg] and seg_next[sg] > t1:  # the first to visit: changed or due
+        sg += 1
     while sg < seg_stop:
         if cap - n < SEG * PIXEL_MAX:
             return n, sg, 0
@@ -306,262 +240,316 @@ def process_step(e1, t0, t1, em1h, tol, edark, rec, e_held, t_due, t_safe, key, 
         x0 = (sg - y * nsx) * SEG
         b = y * width + x0
         w = min(SEG, width - x0)
-        c_new = c_new2[cs]
-        cand = cand2[cs]
-        if pre != sg:  # pass A (branch-free): new inputs and candidates
-            _candidates(e1, e_held, due_row, e_lo, e_hi, b, w, band, changed[sg], t1, tol, esat, edark, c_new, cand)
-        # the next segment's candidates now, and their records fetched while this one's update
-        # (a miss to memory per candidate otherwise: ~a quarter of the step's time)
-        nxt = after if after > sg else _next_visit(changed, seg_next, t1, sg + 1, seg_stop)
-        if nxt < seg_stop:
-            yn = nxt // nsx
-            bn = yn * width + (nxt - yn * nsx) * SEG
-            wn = min(SEG, width - (nxt - yn * nsx) * SEG)
-            _candidates(e1, e_held, due_row, e_lo, e_hi, bn, wn, band, changed[nxt], t1, tol, esat, edark,
-                        c_new2[1 - cs], cand2[1 - cs])
-            _prefetch_segment(rflat, ncol, e_prev, t_safe, bn, wn, cand2[1 - cs], ramp_prev)
-            pre = nxt
-            after = _next_visit(changed, seg_next, t1, nxt + 1, seg_stop)
-            if after < seg_stop:  # and the inputs of the segment after it, for its pass A
-                y2 = after // nsx
-                _prefetch_inputs(e1, e_held, due_row, e_lo, e_hi, y2 * width + (after - y2 * nsx) * SEG, band)
+        # the next two segments to visit (the next one known from the last search but at the start)
+        nxt = after
+        for k in range(0 if after <= sg else 1, 2):
+            s = sg + 1 if k == 0 else nxt + 1
+            while s < seg_stop and not changed[s] and seg_next[s] > t1:
+                s += 1
+            if k == 0:
+                nxt = s
+            else:
+                after = min(s, seg_stop)
+        # pass A (branch-free, vectorised): the candidate mask of this segment (unless found ahead)
+        # and of the next one, whose records are then fetched while this one is updated (a miss
+        # to memory per candidate otherwise: ~a quarter of the step's time)
+        for k in range(0 if pre != sg else 1, 2 if nxt < seg_stop else 1):
+            sa = sg if k == 0 else nxt
+            ysa = sa // nsx
+            xsa = (sa - ysa * nsx) * SEG
+            ua = np.uint64(ysa * width + xsa)  # unsigned indices: no wrap-around test, the loops vectorise
+            wa = min(SEG, width - xsa)
+            m = np.uint64(0)
+            if band:
+                for j in range(wa):
+                    ip = ua + np.uint64(j)
+                    cn = min(e1[ip], esat)
+                    hit = (cn < e_lo[ip]) | (cn > e_hi[ip]) | ((cn >= esat) != (e_held[ip] >= esat)) | (t_due[ip] <= t1)
+                    m |= (np.uint64(1) if hit else np.uint64(0)) << np.uint64(j)
+            elif changed[sa]:
+                for j in range(wa):
+                    ip = ua + np.uint64(j)
+                    ch = e_held[ip]
+                    cn = min(e1[ip], esat) + np.float32(0.0)
+                    hit = (abs(cn - ch) > tol * (ch + edark)) | ((cn >= esat) != (ch >= esat)) | (t_due[ip] <= t1)
+                    m |= (np.uint64(1) if hit else np.uint64(0)) << np.uint64(j)
+            else:
+                for j in range(wa):
+                    m |= (np.uint64(1) if t_due[ua + np.uint64(j)] <= t1 else np.uint64(0)) << np.uint64(j)
+            cmask[cs if k == 0 else 1 - cs] = m
+            if k == 1:  # start loading the next segment's candidate records (first, middle and last
+                # column: every cache line of a record), its t_safe and, with ramps from there, e_prev
+                pre = nxt
+                while m != 0:
+                    q = (np.int64(ua) + lowest_bit(m)) * ncol
+                    m &= m - np.uint64(1)
+                    prefetch(rflat, q)
+                    prefetch(rflat, q + ncol // 2)
+                    prefetch(rflat, q + ncol - 1)
+                for j in range(0, wa, 8):
+                    prefetch(t_safe, ua + np.uint64(j))
+                if ramp_prev:
+                    for j in range(0, wa, 16):
+                        prefetch(e_prev, ua + np.uint64(j))
+        if after < seg_stop:  # and the inputs of the segment after it, for its pass A
+            ysa = after // nsx
+            ia = ysa * width + (after - ysa * nsx) * SEG
+            for i in range(ia, min(ia + SEG, e1.size), 16):  # float32: 16 per 64-byte line
+                prefetch(e1, i)
+                prefetch(e_held, i)
+                if band:
+                    prefetch(e_lo, i)
+                    prefetch(e_hi, i)
+            for i in range(ia, min(ia + SEG, e1.size), 8):
+                prefetch(t_due, i)
         # pass B: update the candidates
-        for j in range(w):
-            if cand[j]:
-                p = b + j
-                x = x0 + j
-                ch = e_held[p]
-                c1 = c_new[j]
-                # ---- pixel update: state at t_last -> t0 (held input) -> t1 (input c1) ----
-                l0 = rec[p, L_IN]
-                lf = rec[p, L_F]
-                hp = rec[p, HP]
-                ref = rec[p, REF]
-                rel = rec[p, REL]
-                tn = rec[p, TN]
-                r0 = rec[p, RATE]
-                tl = rec[p, T_LAST]
-                c_on = rec[p, C_ON]
-                c_off = rec[p, C_OFF]
-                pix = np.uint64(p)
-                kc = np.uint64(rec[p, CTR])
-                if tl < t0:  # catch up with the held input: no events possible (it was not due)
-                    lf, hp = _catch_up(lf, hp, l0, ch, gain, dark, tau_a, tau_b, tau_hp, t0 - tl)
-                    if ch >= esat or rel >= t0:
-                        ref = lf - hp
-                sat1 = c1 >= esat
-                cur1 = np.float64(c1) * gain + dark
-                l1 = l0 if c1 == ch else math.log(cur1)
-                # per-pixel substeps: the input ramps linearly in ln of the unclipped irradiance
-                # (clipped at saturation) over the step; a pixel takes ceil(|Δ ln| / sub_dlog)
-                # equal substeps, and at least ceil(dt / sub_dt) while its input changes or it may
-                # cross a threshold
-                raw0 = rec[p, RAW]
-                raw1 = np.float64(e1[p])
-                xs = l0  # the ramp's start [ln]: the held input, or the previous frame's (bands)
-                if c1 == ch:
-                    u0 = u1 = l0
-                    if sat1:
-                        rec[p, RAW] = raw1
-                else:
-                    if ramp_prev:
-                        ep = e_prev[p]  # the held input's ln, unless the pixel moved on since
-                        u0 = l0 if ep == ch else math.log(np.float64(ep) * gain + dark)
-                        xs = min(u0, lsat)
-                    else:
-                        u0 = math.log(raw0 * gain + dark) if raw0 > ch else l0
-                    u1 = math.log(raw1 * gain + dark) if sat1 else l1
+        full = changed[sg]
+        mb = cmask[cs]
+        while mb != 0:  # the candidates, in pixel order
+            j = lowest_bit(mb)
+            mb &= mb - np.uint64(1)
+            p = b + j
+            x = x0 + j
+            ch = e_held[p]
+            # the new input: a candidate takes it if it left its band (or, without bands, changed
+            # beyond the tolerance), or, due, if it changed beyond the tolerance; else it keeps ch
+            cn = min(e1[p], esat) + np.float32(0.0)  # folds -0.0 to +0.0
+            satch = (cn >= esat) != (ch >= esat)  # saturation is never deferred
+            big = (abs(cn - ch) > tol * (ch + edark)) | satch
+            if band:
+                moved = (cn < e_lo[p]) | (cn > e_hi[p]) | satch | big
+            else:
+                moved = full & big
+            c1 = cn if moved else ch
+            # ---- pixel update: state at t_last -> t0 (held input) -> t1 (input c1) ----
+            l0 = rec[p, L_IN]
+            lf = rec[p, L_F]
+            hp = rec[p, HP]
+            ref = rec[p, REF]
+            rel = rec[p, REL]
+            tn = rec[p, TN]
+            r0 = rec[p, RATE]
+            tl = rec[p, T_LAST]
+            c_on = rec[p, C_ON]
+            c_off = rec[p, C_OFF]
+            pix = np.uint64(p)
+            kc = np.uint64(rec[p, CTR])
+            if tl < t0:  # catch up with the held input: no events possible (it was not due)
+                lf, hp = _catch_up(lf, hp, l0, ch, gain, dark, tau_a, tau_b, tau_hp, t0 - tl)
+                if ch >= esat or rel >= t0:
+                    ref = lf - hp
+            sat1 = c1 >= esat
+            cur1 = np.float64(c1) * gain + dark
+            l1 = l0 if c1 == ch else math.log(cur1)
+            # per-pixel substeps: the input ramps linearly in ln of the unclipped irradiance
+            # (clipped at saturation) over the step; a pixel takes ceil(|Δ ln| / sub_dlog)
+            # equal substeps, and at least ceil(dt / sub_dt) while its input changes or it may
+            # cross a threshold
+            raw0 = rec[p, RAW]
+            raw1 = np.float64(e1[p])
+            xs = l0  # the ramp's start [ln]: the held input, or the previous frame's (bands)
+            if c1 == ch:
+                u0 = u1 = l0
+                if sat1:
                     rec[p, RAW] = raw1
-                nsub = 1
-                dl = abs(u1 - u0)
-                if dl > sub_dlog:
-                    nsub = min(int(math.ceil(dl / sub_dlog)), 100000)
-                adapt = False  # fine substeps only around a possible crossing (sunsim.events.substeps)
-                if dt > sub_dt and (c1 != ch or t_safe[p] <= t1):
-                    nt = nt_step
-                    if nt > nsub and u0 == xs and u1 == l1 and not sat1:
-                        # no saturation on the ramp: coarse substeps (nsub, from sub_dlog), fine
-                        # ones only where a crossing is possible; none at all if a first-order
-                        # low-pass staying within the hull of its start and its input keeps
-                        # s = l_f - b inside the thresholds for the whole step
-                        lf_lo = min(lf, min(xs, l1))
-                        lf_hi = max(lf, max(xs, l1))
-                        adapt = not (rel <= t0 and tn > t1 and lf_lo - max(hp, lf_hi) > ref - c_off
-                                     and lf_hi - min(hp, lf_lo) < ref + c_on)
-                        nt = nsub
-                    nsub = max(nsub, nt)
-                e1h = em1h if nsub == 1 else _expm1_small(-(dt / nsub) / tau_hp)
-                beta = abs(u1 - u0) / dt if adapt else 0.0  # the ramp's slope [ln/s] (read by the adaptive substeps only)
-                tb = t0
-                xb = xs
-                curb = math.exp(xs) if adapt else 0.0
-                tau = 0.0
-                kq = 0
-                nit = 0
-                lf_c = hp_c = cur_c = x_c = 0.0
-                while tb < t1:
-                    nit += 1
-                    ta = tb
-                    xa = xb
-                    kq1 = kq + 1
-                    tce = t1 if kq1 == nsub else t0 + dt * (kq1 / nsub)  # the coarse substep's end
-                    tb = tce
-                    e1hk = e1h
-                    whole = False  # the coarse substep taken whole after the fact (its result: lf_c, hp_c)
-                    if adapt:
-                        x_c, cur_c = _coarse_end(kq1, nsub, l1, cur1, u0, u1)  # the coarse substep's end
-                        tb = _substep_end(ta, tce, xa, curb, x_c, cur_c, beta, lf, hp, ref, rel, tn, c_on, c_off,
-                                          tau_a, tau_b, inv_tau_hp, sub_dt)
-                        start = ta == t0 + dt * (kq / nsub)
-                        if tb < tce and start and rel <= ta and tn > tce:
-                            # the bound could not rule out a crossing: take the coarse substep whole anyway if
-                            # its result shows that none can have happened (kernel_math.stays_inside)
-                            tau_c = tau_a / cur_c + tau_b
-                            lf_c, hp_c = _cascade(lf, hp, xa, x_c, tce - ta, 1.0 / (tce - ta), tau_c, tau_hp, e1h)
-                            if _stays_inside(lf, hp, xa, x_c, tce - ta, tau_c, lf_c, hp_c, ref, c_on, c_off, inv_tau_hp):
-                                tb = tce
-                                whole = True
-                        if tb != tce or not start:  # not the whole coarse substep
-                            e1hk = _expm1_small(-(tb - ta) / tau_hp)
-                    if tb == t1:
-                        xb, curb, satb = l1, cur1, sat1
-                    else:
-                        g = kq1 / nsub if tb == tce else (tb - t0) / dt
-                        ub = u0 + (u1 - u0) * g
-                        satb = ub >= lsat
-                        xb = lsat if satb else ub
-                        curb = cur_c if adapt and tb == tce else (csat if satb else math.exp(xb))  # coarse_end's, when it ends there
-                    if tb == tce:
-                        kq = kq1
-                    dtk = tb - ta
-                    inv_dtk = 1.0 / dtk
-                    # noise rates [Hz] from the table after the PRM_FIELDS (sunsim.events.noise.noise_table,
-                    # linear in ln I; lk = r_on - r_off, other = 2 r_off + hot)
-                    gj = (xb - prm[P_TAB]) * prm[P_TAB + 1]
-                    gi = min(max(int(math.floor(gj)), 0), ntab - 2)
-                    gf = 0.0 if gj <= 0.0 else (1.0 if gj >= ntab - 1 else gj - gi)
-                    ga = P_TAB + 3 + gi
-                    lk = prm[ga] + (prm[ga + 1] - prm[ga]) * gf
-                    other = prm[ga + ntab] + (prm[ga + ntab + 1] - prm[ga + ntab]) * gf + rec[p, HOT]
-                    r1 = 0.0 if satb else lk + other
-                    if r1 != r0:  # noise clock: stop, start or rescale
-                        if r1 == 0.0:
-                            tn = np.inf
-                        elif r0 == 0.0:
-                            tn = ta + _exp_draw(key, pix, kc) / r1
+            else:
+                if ramp_prev:
+                    ep = e_prev[p]  # the held input's ln, unless the pixel moved on since
+                    u0 = l0 if ep == ch else math.log(np.float64(ep) * gain + dark)
+                    xs = min(u0, lsat)
+                else:
+                    u0 = math.log(raw0 * gain + dark) if raw0 > ch else l0
+                u1 = math.log(raw1 * gain + dark) if sat1 else l1
+                rec[p, RAW] = raw1
+            nsub = 1
+            dl = abs(u1 - u0)
+            if dl > sub_dlog:
+                nsub = min(int(math.ceil(dl / sub_dlog)), 100000)
+            adapt = False  # fine substeps only around a possible crossing (sunsim.events.substeps)
+            if dt > sub_dt and (c1 != ch or t_safe[p] <= t1):
+                nt = nt_step
+                if nt > nsub and u0 == xs and u1 == l1 and not sat1:
+                    # no saturation on the ramp: coarse substeps (nsub, from sub_dlog), fine
+                    # ones only where a crossing is possible; none at all if a first-order
+                    # low-pass staying within the hull of its start and its input keeps
+                    # s = l_f - b inside the thresholds for the whole step
+                    lf_lo = min(lf, min(xs, l1))
+                    lf_hi = max(lf, max(xs, l1))
+                    adapt = not (rel <= t0 and tn > t1 and lf_lo - max(hp, lf_hi) > ref - c_off
+                                 and lf_hi - min(hp, lf_lo) < ref + c_on)
+                    nt = nsub
+                nsub = max(nsub, nt)
+            e1h = em1h if nsub == 1 else _expm1_small(-(dt / nsub) / tau_hp)
+            beta = abs(u1 - u0) / dt if adapt else 0.0  # the ramp's slope [ln/s] (read by the adaptive substeps only)
+            tb = t0
+            xb = xs
+            curb = math.exp(xs) if adapt else 0.0
+            tau = 0.0
+            kq = 0
+            nit = 0
+            lf_c = hp_c = cur_c = x_c = 0.0
+            while tb < t1:
+                nit += 1
+                ta = tb
+                xa = xb
+                kq1 = kq + 1
+                tce = t1 if kq1 == nsub else t0 + dt * (kq1 / nsub)  # the coarse substep's end
+                tb = tce
+                e1hk = e1h
+                whole = False  # the coarse substep taken whole after the fact (its result: lf_c, hp_c)
+                if adapt:
+                    x_c, cur_c = _coarse_end(kq1, nsub, l1, cur1, u0, u1)  # the coarse substep's end
+                    tb = _substep_end(ta, tce, xa, curb, x_c, cur_c, beta, lf, hp, ref, rel, tn, c_on, c_off,
+                                      tau_a, tau_b, inv_tau_hp, sub_dt)
+                    start = ta == t0 + dt * (kq / nsub)
+                    if tb < tce and start and rel <= ta and tn > tce:
+                        # the bound could not rule out a crossing: take the coarse substep whole anyway if
+                        # its result shows that none can have happened (kernel_math.stays_inside)
+                        tau_c = tau_a / cur_c + tau_b
+                        lf_c, hp_c = _cascade(lf, hp, xa, x_c, tce - ta, 1.0 / (tce - ta), tau_c, tau_hp, e1h)
+                        if _stays_inside(lf, hp, xa, x_c, tce - ta, tau_c, lf_c, hp_c, ref, c_on, c_off, inv_tau_hp):
+                            tb = tce
+                            whole = True
+                    if tb != tce or not start:  # not the whole coarse substep
+                        e1hk = _expm1_small(-(tb - ta) / tau_hp)
+                if tb == t1:
+                    xb, curb, satb = l1, cur1, sat1
+                else:
+                    g = kq1 / nsub if tb == tce else (tb - t0) / dt
+                    ub = u0 + (u1 - u0) * g
+                    satb = ub >= lsat
+                    xb = lsat if satb else ub
+                    curb = cur_c if adapt and tb == tce else (csat if satb else math.exp(xb))  # coarse_end's, when it ends there
+                if tb == tce:
+                    kq = kq1
+                dtk = tb - ta
+                inv_dtk = 1.0 / dtk
+                # noise rates [Hz] from the table after the PRM_FIELDS (sunsim.events.noise.noise_table,
+                # linear in ln I; lk = r_on - r_off, other = 2 r_off + hot)
+                gj = (xb - prm[P_TAB]) * prm[P_TAB + 1]
+                gi = min(max(int(math.floor(gj)), 0), ntab - 2)
+                gf = 0.0 if gj <= 0.0 else (1.0 if gj >= ntab - 1 else gj - gi)
+                ga = P_TAB + 3 + gi
+                lk = prm[ga] + (prm[ga + 1] - prm[ga]) * gf
+                other = prm[ga + ntab] + (prm[ga + ntab + 1] - prm[ga + ntab]) * gf + rec[p, HOT]
+                r1 = 0.0 if satb else lk + other
+                if r1 != r0:  # noise clock: stop, start or rescale
+                    if r1 == 0.0:
+                        tn = np.inf
+                    elif r0 == 0.0:
+                        tn = ta + _exp_draw(key, pix, kc) / r1
+                        kc += np.uint64(1)
+                    elif tn > ta:
+                        tn = ta + (tn - ta) * (r0 / r1)
+                    r0 = r1
+                tau = tau_a / curb + tau_b
+                if whole:  # the same numbers, computed above
+                    lf1, hp1 = lf_c, hp_c
+                else:
+                    lf1, hp1 = _cascade(lf, hp, xa, xb, dtk, inv_dtk, tau, tau_hp, e1hk)
+                s0 = lf - hp
+                s1 = lf1 - hp1
+                ds = s1 - s0
+                if satb or not rel < tb:  # saturated or blind all substep: held in reset
+                    ref = s1
+                elif rel <= ta and tn > tb and -c_off < s1 - ref < c_on:
+                    pass  # available all substep, no crossing, no noise event
+                else:
+                    tc = ta
+                    if rel > ta:  # released in this substep
+                        tc = rel
+                        ref = s0 + ds * ((rel - ta) * inv_dtk)
+                    n_pix = 0
+                    fired_sig = False
+                    while True:
+                        if tn < tc:  # the noise time fell while blind: draw anew
+                            tn = tc + _exp_draw(key, pix, kc) / r1
                             kc += np.uint64(1)
-                        elif tn > ta:
-                            tn = ta + (tn - ta) * (r0 / r1)
-                        r0 = r1
-                    tau = tau_a / curb + tau_b
-                    if whole:  # the same numbers, computed above
-                        lf1, hp1 = lf_c, hp_c
-                    else:
-                        lf1, hp1 = _cascade(lf, hp, xa, xb, dtk, inv_dtk, tau, tau_hp, e1hk)
-                    s0 = lf - hp
-                    s1 = lf1 - hp1
-                    ds = s1 - s0
-                    if satb or not rel < tb:  # saturated or blind all substep: held in reset
-                        ref = s1
-                    elif rel <= ta and tn > tb and -c_off < s1 - ref < c_on:
-                        pass  # available all substep, no crossing, no noise event
-                    else:
-                        tc = ta
-                        if rel > ta:  # released in this substep
+                        d1 = s1 - ref
+                        on = d1 >= c_on
+                        t_sig = np.inf
+                        if on:
+                            t_sig = ta + dtk * ((ref + c_on - s0) / ds)
+                        elif d1 <= -c_off:
+                            t_sig = ta + dtk * ((ref - c_off - s0) / ds)
+                        t_sig = max(t_sig, tc)
+                        noise = tn <= t_sig
+                        te = tn if noise else t_sig
+                        if not te <= tb:
+                            break
+                        if noise:
+                            pol = _u01(key, pix, kc) < (lk + 0.5 * other) / r1
+                            tn = te + _exp_draw(key, pix, kc + np.uint64(1)) / r1
+                            kc += np.uint64(2)
+                            stats[1] += 1
+                        else:
+                            pol = on
+                            fired_sig = True
+                            stats[0] += 1
+                        if n_pix >= PIXEL_MAX:
+                            return n, sg, 1
+                        ox[n] = x
+                        oy[n] = y
+                        ot[n] = math.floor(te * 1e6)
+                        op[n] = 1 if pol else 0
+                        n += 1
+                        n_pix += 1
+                        rel = te + refr
+                        if rel < tb:
                             tc = rel
                             ref = s0 + ds * ((rel - ta) * inv_dtk)
-                        n_pix = 0
-                        fired_sig = False
-                        while True:
-                            if tn < tc:  # the noise time fell while blind: draw anew
-                                tn = tc + _exp_draw(key, pix, kc) / r1
-                                kc += np.uint64(1)
-                            d1 = s1 - ref
-                            on = d1 >= c_on
-                            t_sig = np.inf
-                            if on:
-                                t_sig = ta + dtk * ((ref + c_on - s0) / ds)
-                            elif d1 <= -c_off:
-                                t_sig = ta + dtk * ((ref - c_off - s0) / ds)
-                            t_sig = max(t_sig, tc)
-                            noise = tn <= t_sig
-                            te = tn if noise else t_sig
-                            if not te <= tb:
-                                break
-                            if noise:
-                                pol = _u01(key, pix, kc) < (lk + 0.5 * other) / r1
-                                tn = te + _exp_draw(key, pix, kc + np.uint64(1)) / r1
-                                kc += np.uint64(2)
-                                stats[1] += 1
-                            else:
-                                pol = on
-                                fired_sig = True
-                                stats[0] += 1
-                            if n_pix >= PIXEL_MAX:
-                                return n, sg, 1
-                            ox[n] = x
-                            oy[n] = y
-                            ot[n] = math.floor(te * 1e6)
-                            op[n] = 1 if pol else 0
-                            n += 1
-                            n_pix += 1
-                            rel = te + refr
-                            if rel < tb:
-                                tc = rel
-                                ref = s0 + ds * ((rel - ta) * inv_dtk)
-                            else:
-                                ref = s1
-                                break
-                        if fired_sig and abs(ds) > stats[2]:
-                            stats[2] = abs(ds)
-                    lf = lf1
-                    hp = hp1
-                stats[4] += nit
-                ts = _safe(lf, l1, hp, ref, rel, c_on, c_off, tau, inv_tau_hp, sat1, t1)
-                due = rel if rel > t1 else min(ts, tn)
-                if band:
-                    lo = hi = c1  # no deferral: any change beyond the tolerance updates
-                    gap = min(ref + c_on - (lf - hp), (lf - hp) - (ref - c_off))
-                    if not sat1 and rel <= t1 and gap > 0.0:
-                        # the horizon over which the high-pass baseline may use a quarter of the
-                        # smaller gap to a threshold, then the widest symmetric band ±d [ln] around
-                        # l1 (≤ defer_dlog) that keeps s strictly inside over it, in closed form
-                        reach = max(abs(lf - hp), abs(l1 - hp)) + defer_dlog
-                        horizon = min(DEFER_HORIZON, 0.25 * gap * tau_hp / reach)
-                        drift = horizon * inv_tau_hp
-                        d = min(defer_dlog, _band_halfwidth(lf, hp, l1, ref, c_on, c_off, drift)) * DEFER_SAFETY
-                        if d > 0.0:
-                            ed = math.exp(d)  # e^(l1 ± d) = cur1 · e^±d
-                            hi = np.float32((cur1 * ed - dark) / gain)
-                            lo = np.float32(max((cur1 / ed - dark) / gain, 0.0))
-                            due = min(due, t1 + horizon)
-                    tol_band = tol * (c1 + edark)
-                    # saturation folded into the band (check_segments reads no held input): a
-                    # saturated pixel leaves it below E_sat, an unsaturated one at E_sat
-                    e_hi[p] = max(hi, c1 + tol_band) if sat1 else min(max(hi, c1 + tol_band), esat_below)
-                    e_lo[p] = esat if sat1 else min(lo, c1 - tol_band)
-                rec[p, L_IN] = l1
-                rec[p, L_F] = lf
-                rec[p, HP] = hp
-                rec[p, REF] = ref
-                rec[p, REL] = rel
-                rec[p, TN] = tn
-                rec[p, RATE] = r0
-                rec[p, T_LAST] = t1
-                t_safe[p] = ts
-                t_due[p] = due
-                e_held[p] = c1
-                rec[p, CTR] = np.float64(kc)
-                stats[3] += 1
+                        else:
+                            ref = s1
+                            break
+                    if fired_sig and abs(ds) > stats[2]:
+                        stats[2] = abs(ds)
+                lf = lf1
+                hp = hp1
+            stats[4] += nit
+            ts = _safe(lf, l1, hp, ref, rel, c_on, c_off, tau, inv_tau_hp, sat1, t1)
+            due = rel if rel > t1 else min(ts, tn)
+            if band:
+                lo = hi = c1  # no deferral: any change beyond the tolerance updates
+                gap = min(ref + c_on - (lf - hp), (lf - hp) - (ref - c_off))
+                if not sat1 and rel <= t1 and gap > 0.0:
+                    # the horizon over which the high-pass baseline may use a quarter of the
+                    # smaller gap to a threshold, then the widest symmetric band ±d [ln] around
+                    # l1 (≤ defer_dlog) that keeps s strictly inside over it, in closed form
+                    reach = max(abs(lf - hp), abs(l1 - hp)) + defer_dlog
+                    horizon = min(DEFER_HORIZON, 0.25 * gap * tau_hp / reach)
+                    drift = horizon * inv_tau_hp
+                    d = min(defer_dlog, _band_halfwidth(lf, hp, l1, ref, c_on, c_off, drift)) * DEFER_SAFETY
+                    if d > 0.0:
+                        ed = math.exp(d)  # e^(l1 ± d) = cur1 · e^±d
+                        hi = np.float32((cur1 * ed - dark) / gain)
+                        lo = np.float32(max((cur1 / ed - dark) / gain, 0.0))
+                        due = min(due, t1 + horizon)
+                tol_band = tol * (c1 + edark)
+                # saturation folded into the band (check_segments reads no held input): a
+                # saturated pixel leaves it below E_sat, an unsaturated one at E_sat
+                e_hi[p] = max(hi, c1 + tol_band) if sat1 else min(max(hi, c1 + tol_band), esat_below)
+                e_lo[p] = esat if sat1 else min(lo, c1 - tol_band)
+            rec[p, L_IN] = l1
+            rec[p, L_F] = lf
+            rec[p, HP] = hp
+            rec[p, REF] = ref
+            rec[p, REL] = rel
+            rec[p, TN] = tn
+            rec[p, RATE] = r0
+            rec[p, T_LAST] = t1
+            t_safe[p] = ts
+            t_due[p] = due
+            e_held[p] = c1
+            rec[p, CTR] = np.float64(kc)
+            stats[3] += 1
         # pass C (branch-free): segment minima on the int64 bit patterns (times >= 0)
         m_due = inf_i
         m_safe = inf_i
-        vdi = due_i[b:b + w]
-        vsi = safe_i[b:b + w]
+        uc = np.uint64(b)
         for j in range(w):
-            v = vdi[j]
+            v = due_i[uc + np.uint64(j)]
             m_due = v if v < m_due else m_due
-            v = vsi[j]
+            v = safe_i[uc + np.uint64(j)]
             m_safe = v if v < m_safe else m_safe
         next_i[sg] = m_due
         safe_seg_i[sg] = m_safe
