@@ -4,7 +4,8 @@ Runs :func:`sunsim.pipeline.simulate` at full IMX636 resolution (1280×720) over
 centre crossing (scene 1: t ≈ 30 s; default ``--start 29 --duration 0.1``) and reports wall
 time, peak RSS, events/s and the ratio to real time, with a per-stage breakdown: optics
 (renderer calls), pixel model (steps, rejected proposals, fraction of pixels updated and of
-64-pixel segments flagged as changed per step) and writing, and a cost model: time per render,
+64-pixel segments flagged as changed per step), the ghost annotations (recorded by default, as
+:func:`~sunsim.pipeline.simulate` does; ``--no-annotations`` skips them) and writing, and a cost model: time per render,
 per step, per pixel update and per event, beside floors measured in the same run (a full-frame
 memory pass, one pixel evaluation, the HDF5 write; ``benchmarks/floors.py``).
 
@@ -75,7 +76,7 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
     t0 = time.perf_counter()
     with ThreadCPU() as threads:
         s = simulate(scene, path, start=args.start, duration=args.duration, resolution_scale=args.scale,
-                     options=RunOptions(annotate_ghosts=False, **kw), progress=progress)
+                     options=RunOptions(annotate_ghosts=args.annotations, **kw), progress=progress)
     wall, cpu = time.perf_counter() - t0, threads.total_s
     bar.remove_task(task)
     peak = _peak_rss_mib()  # before any events are read back for --compare
@@ -143,6 +144,8 @@ def report(r: dict, console) -> None:
         f"  pixels  {st['pixel model']:6.2f} s  {r['steps']} steps ({r['steps_per_s']:.1f}/s, {r['ms_per_step_pixel']:.1f} ms each), "
         f"{r['rejected']} rejected proposals; per step {100 * r['pixels_visited']:.2f} % pixels updated, "
         f"{100 * r['segments_flagged']:.2f} % segments flagged, {r['substeps_per_update']:.2f} substeps per update\n"
+        f"  ghosts  {st.get('ghost annotations', 0.0):6.2f} s  the tracer's ghost annotations at the 0.1 s telemetry times "
+        f"(on the main thread; off with --no-annotations)\n"
         f"  writing {st['writing']:6.2f} s  waited for the writer; it ran {r['write_busy_s']:.2f} s (on its own thread)")
     if r["cpu_by_thread_s"]:
         parts = ", ".join(f"{role} {r['cpu_by_thread_s'][role]:.2f} s ({what})" for role, what in ROLES)
@@ -183,6 +186,8 @@ def main(argv=None) -> int:
                     help="FrameSteps.frame_interval [s] of the chosen run (default: sunsim's, 1 ms)")
     ap.add_argument("--baseline", choices=("exact", "adaptive", "serial", "default"), default="exact",
                     help="the --compare baseline (default: sunsim's default settings)")
+    ap.add_argument("--no-annotations", dest="annotations", action="store_false",
+                    help="skip the ghost annotations (simulate() records them by default; runs before session 12 skipped them)")
     ap.add_argument("--json", type=Path, help="write the results as JSON")
     args = ap.parse_args(argv)
     console = Console(stderr=True)

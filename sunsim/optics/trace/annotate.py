@@ -4,6 +4,9 @@ the sensor) and its intensity relative to the sun simulator's beam."""
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -20,15 +23,67 @@ power on the sensor [W]; peak and mean (inside the radius) irradiance [W/m²]; t
 relative to the beam irradiance at the camera (dimensionless)."""
 
 
-def _moments(im: PathImage, grid: SensorGrid, shift: tuple[float, float]):
-    b = im.level
-    h, w = im.data.shape
-    x = b * (im.x0 + np.arange(w)) + 0.5 * (b - 1) + shift[0]
-    y = b * (im.y0 + np.arange(h)) + 0.5 * (b - 1) + shift[1]
-    inx = (x >= -0.5) & (x <= grid.width - 0.5)
-    iny = (y >= -0.5) & (y <= grid.height - 0.5)
-    v = im.data.astype(np.float64)[np.ix_(iny, inx)]
-    return x[inx], y[iny], v
+@numba.njit(cache=True, nogil=True)
+def _part_pixels(data, b, x0, y0, sx, sy, width, height, weight, xs, ys, vs, k):
+    """Append the pixels of one placed path image (level ``b``, origin (x0, y0) in level pixels,
+    shift (sx, sy) [sensor px], blend ``weight``) whose centres fall on the sensor and whose value
+    is > 0, from index ``k`` of ``xs``, ``ys`` (centre [px]) and ``vs`` (weight · value · b²:
+    W/m² × sensor pixels), row-major. Returns (next k, peak weight · value over its on-sensor
+    pixels, 0 if none is > 0)."""
+    h, w = data.shape
+    peak = 0.0
+    for j in range(h):
+        y = b * (y0 + j) + 0.5 * (b - 1) + sy
+        if not (y >= -0.5 and y <= height - 0.5):
+            continue
+        for i in range(w):
+            x = b * (x0 + i) + 0.5 * (b - 1) + sx
+            if not (x >= -0.5 and x <= width - 0.5):
+                continue
+            v = np.float64(data[j, i])
+            peak = max(peak, weight * v)
+            if v > 0:
+                xs[k] = x
+                ys[k] = y
+                vs[k] = weight * v * (b * b)
+                k += 1
+    return k, peak
+
+
+_BINS = 1024
+"""Radius bins of :func:`_radius_holding` (only the pixels of the bin where the power crosses the
+fraction are sorted)."""
+
+
+@numba.njit(cache=True, nogil=True)
+def _radius_holding(x, y, v, cx, cy, target):
+    """The smallest distance r [px] from (cx, cy) such that the pixels (x, y) with power v at
+    distances ≤ r hold ``target`` (summed in order of distance; the largest distance if rounding
+    leaves the sum short). Exact, without sorting all pixels: the power is binned by distance
+    (a monotone binning), and only the pixels of the bin where the sum crosses are sorted."""
+    n = v.size
+    r = np.empty(n)
+    r_max = 0.0
+    for k in range(n):
+        r[k] = math.hypot(x[k] - cx, y[k] - cy)
+        r_max = max(r_max, r[k])
+    scale = (_BINS - 1) / r_max if r_max > 0 else 0.0
+    hist = np.zeros(_BINS)
+    for k in range(n):
+        hist[int(r[k] * scale)] += v[k]
+    acc = 0.0
+    for bb in range(_BINS):
+        if acc + hist[bb] < target and bb < _BINS - 1:
+            acc += hist[bb]
+            continue
+        sel = np.array([k for k in range(n) if int(r[k] * scale) == bb], np.int64)
+        rs = r[sel]
+        order = np.argsort(rs)
+        for q in order:
+            acc += v[sel[q]]
+            if acc >= target:
+                return rs[q]
+    return r_max
 
 
 def annotate(ghosts: list[Placed], grid: SensorGrid, beam_w_m2: float) -> NDArray:
@@ -45,27 +100,20 @@ def annotate(ghosts: list[Placed], grid: SensorGrid, beam_w_m2: float) -> NDArra
     rows = []
     pix_area = (grid.pitch_mm * 1e-3) ** 2
     for name, parts in groups.items():
-        xs, ys, vs, peak = [], [], [], 0.0
+        size = sum(p.image.data.size for p in parts)
+        xs, ys, vs = np.empty(size), np.empty(size), np.empty(size)
+        k, peak = 0, 0.0
         for p in parts:
-            im, weight = p.image, p.weight
-            x, y, v = _moments(im, grid, p.shift)
-            if v.size == 0 or not np.any(v):
-                continue
-            xx, yy = np.meshgrid(x, y)
-            keep = v > 0
-            xs.append(xx[keep])
-            ys.append(yy[keep])
-            vs.append(weight * v[keep] * im.level**2)  # per sensor pixel: W/m² × pixels
-            peak = max(peak, float((weight * v).max()))
-        if not vs:
+            im = p.image
+            k, part_peak = _part_pixels(im.data, im.level, im.x0, im.y0, float(p.shift[0]), float(p.shift[1]),
+                                        grid.width, grid.height, float(p.weight), xs, ys, vs, k)
+            peak = max(peak, part_peak)
+        if k == 0:
             continue
-        x, y, v = np.concatenate(xs), np.concatenate(ys), np.concatenate(vs)
+        x, y, v = xs[:k], ys[:k], vs[:k]
         total = v.sum()
         cx, cy = float((v * x).sum() / total), float((v * y).sum() / total)
-        r = np.hypot(x - cx, y - cy)
-        order = np.argsort(r)
-        cum = np.cumsum(v[order])
-        r90 = float(r[order][min(np.searchsorted(cum, 0.9 * total), len(r) - 1)])
+        r90 = float(_radius_holding(x, y, v, cx, cy, 0.9 * total))
         power = float(total * pix_area)
         mean = 0.9 * power / (np.pi * max(r90, 0.5) ** 2 * pix_area)
         im0 = parts[0].image
