@@ -391,13 +391,17 @@ class Renderer:
         o = self.options
         return im.level <= o.background_exact_level and im.level * max(im.data.shape) <= o.background_exact_extent_px
 
+    def _background_path(self, im: PathImage) -> bool:
+        """Composed at the background knots and interpolated (the paths that are not exact)."""
+        return not self._exact_path(im)
+
     def _background_knot(self, k: int) -> NDArray[np.float32]:
         """Ghosts (coarser than ``background_exact_level``) + flare for a 1 W/m² beam at scene time k·``background_interval`` (cached)."""
         cache = self._bg_cache
         if k in cache:
             cache.move_to_end(k)
             return cache[k]
-        placed, _ = self._unit_placed(k * self.background_interval, only=lambda im: not self._exact_path(im))
+        placed, _ = self._unit_placed(k * self.background_interval, only=self._background_path)
         img = compose_placed(placed, self.grid)
         cache[k] = img
         while len(cache) > 4:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -41,11 +41,21 @@ class Keyframe:
     t_s: float
     sun: NDArray[np.float64]
     images: tuple[PathImage, ...]
+    _selected: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def q(self) -> NDArray[np.float64]:
         """Pinhole coordinates of the sun vector."""
         return pinhole_coords(self.sun)
+
+    def selected(self, only: Callable[[PathImage], bool]) -> tuple[int, ...]:
+        """Indices of the images ``only`` accepts, kept per filter (a frame asks the same filter
+        of the same keyframe ~250 times). ``only`` must not change its answer for an image, and is
+        looked up by equality (a bound method of the same object is the same filter)."""
+        sel = self._selected.get(only)
+        if sel is None:
+            sel = self._selected[only] = tuple(i for i, im in enumerate(self.images) if only(im))
+        return sel
 
 
 REUSE_DEG = 0.02
@@ -186,7 +196,8 @@ def blend(a: Keyframe, b: Keyframe, t_s: float, sun: NDArray[np.float64],
           only: Callable[[PathImage], bool] | None = None) -> list[Placed]:
     """(image, shift [px], weight) for every path image of keyframes ``a`` and ``b`` at time
     ``t_s`` [s] with true sun vector ``sun`` (weights for 1 W/m²; see the module docstring);
-    ``only``: just the images it accepts."""
+    ``only``: just the images it accepts (a filter whose answers are cached per keyframe, see
+    :meth:`Keyframe.selected`)."""
     span = b.t_s - a.t_s
     f = 0.0 if span <= 0 else float(np.clip((t_s - a.t_s) / span, 0.0, 1.0))
     q = pinhole_coords(np.asarray(sun, dtype=np.float64))
@@ -196,6 +207,10 @@ def blend(a: Keyframe, b: Keyframe, t_s: float, sun: NDArray[np.float64],
             continue
         dq = q - kf.q
         # shift = J @ dq for every image at once (a stacked matmul: bit for bit the per-image product)
-        s = (j @ dq).tolist()
-        out.extend(Placed(im, (x, y), weight) for im, (x, y) in zip(kf.images, s) if only is None or only(im))
+        if only is None:
+            out.extend(Placed(im, (x, y), weight) for im, (x, y) in zip(kf.images, (j @ dq).tolist()))
+        else:
+            sel = kf.selected(only)
+            ims = kf.images
+            out.extend(Placed(ims[i], (x, y), weight) for i, (x, y) in zip(sel, (j[list(sel)] @ dq).tolist()))
     return out
