@@ -90,7 +90,7 @@ def run_once(scene, args, label: str, settings: dict, out_dir: Path, bar) -> dic
         "steps_per_s": s.steps / wall, "renders_per_s": s.renders / wall,
         "ms_per_step_pixel": 1e3 * s.stage_s["pixel model"] / steps,
         "ms_per_render": 1e3 * s.optics_busy_s / max(s.renders, 1),
-        "optics_busy_s": s.optics_busy_s, "write_busy_s": s.write_busy_s,
+        "optics_busy_s": s.optics_busy_s, "write_busy_s": s.write_busy_s, "ghosts_busy_s": s.ghosts_busy_s,
         "pixels_visited": s.pixels_updated / (steps * s.n_pixels),
         "segments_flagged": s.segments_flagged / (steps * s.n_segments),
         "peak_rss_mib": peak, "_events": ev,
@@ -144,8 +144,8 @@ def report(r: dict, console) -> None:
         f"  pixels  {st['pixel model']:6.2f} s  {r['steps']} steps ({r['steps_per_s']:.1f}/s, {r['ms_per_step_pixel']:.1f} ms each), "
         f"{r['rejected']} rejected proposals; per step {100 * r['pixels_visited']:.2f} % pixels updated, "
         f"{100 * r['segments_flagged']:.2f} % segments flagged, {r['substeps_per_update']:.2f} substeps per update\n"
-        f"  ghosts  {st.get('ghost annotations', 0.0):6.2f} s  the tracer's ghost annotations at the 0.1 s telemetry times "
-        f"(on the main thread; off with --no-annotations)\n"
+        f"  ghosts  {st.get('ghost annotations', 0.0):6.2f} s  waited for the ghost annotations at the 0.1 s telemetry "
+        f"times; they ran {r['ghosts_busy_s']:.2f} s (on the render-ahead thread; off with --no-annotations)\n"
         f"  writing {st['writing']:6.2f} s  waited for the writer; it ran {r['write_busy_s']:.2f} s (on its own thread)")
     if r["cpu_by_thread_s"]:
         parts = ", ".join(f"{role} {r['cpu_by_thread_s'][role]:.2f} s ({what})" for role, what in ROLES)

@@ -12,9 +12,11 @@ source at the same times, so the events are identical, bit for bit, to a run wit
 (tests/events/test_events_ahead.py). A wrong guess, or a proposal that is rejected and retried
 shorter, only discards frames computed ahead (cancelled if not started).
 
-The source is called from one thread at a time: the worker while frames are pending, the caller
-otherwise. Anything else that uses the source's state (the pipeline's ghost annotations read the
-same renderer) first waits until the worker is idle (:meth:`AheadIrradiance.idle`).
+The source is called from one thread at a time: the worker while frames or tasks are pending,
+the caller otherwise. Anything else that uses the source's state (the pipeline's ghost
+annotations read the same renderer) either runs on the worker, queued behind the frames asked
+so far (:meth:`AheadIrradiance.call`: the caller goes on stepping meanwhile), or first waits
+until the worker is idle (:meth:`AheadIrradiance.idle`).
 """
 
 from __future__ import annotations
@@ -52,6 +54,7 @@ class AheadIrradiance:
         self.source = source
         self._pool: ThreadPoolExecutor | None = None
         self._pending: deque[tuple[float, Future]] = deque()
+        self._tasks: list[Future] = []  # calls queued on the worker (see call)
         self.busy_s = 0.0
         self.wait_s = 0.0
         self.calls = 0
@@ -91,11 +94,29 @@ class AheadIrradiance:
         for t in times[keep:]:
             pend.append((t, self._pool.submit(self._timed, t)))
 
+    def call(self, fn: Callable, *args) -> Future:
+        """Run ``fn(*args)`` on the worker, after the frames asked so far (and before any asked
+        later), for work that uses the source's state while the caller goes on: its future. The
+        caller computes no frame itself until it is done (a frame not prefetched waits for it)."""
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sunsim-render-ahead")
+        self._tasks = [f for f in self._tasks if not f.done()]
+        fut = self._pool.submit(fn, *args)
+        self._tasks.append(fut)
+        return fut
+
     def idle(self) -> None:
         """Wait until the worker is not computing (pending frames stay pending, ready); then the
-        caller may use the source's state until the next :meth:`prefetch`."""
+        caller may use the source's state until the next :meth:`prefetch` or :meth:`call`."""
         for _, fut in self._pending:
             self._wait(fut)
+        self._finish_tasks()
+
+    def _finish_tasks(self) -> None:
+        """Wait for the calls queued on the worker (their errors stay with their futures)."""
+        for fut in self._tasks:
+            self._wait(fut)
+        self._tasks = []
 
     def _wait(self, fut: Future) -> None:
         t0 = time.perf_counter()
@@ -125,6 +146,7 @@ class AheadIrradiance:
             self.hits += 1
             return out
         self._drop()
+        self._finish_tasks()  # the worker may be running a call that uses the source
         t1 = time.perf_counter()
         try:
             return self._timed(t)
@@ -132,8 +154,10 @@ class AheadIrradiance:
             self.wait_s += time.perf_counter() - t1
 
     def close(self) -> None:
-        """Drop the pending frames (waiting for one being computed) and stop the worker thread."""
+        """Drop the pending frames (waiting for one being computed), wait for the queued calls
+        and stop the worker thread."""
         self._drop()
+        self._finish_tasks()
         if self._pool is not None:
             self._pool.shutdown(wait=True)
             self._pool = None

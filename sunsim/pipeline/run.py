@@ -3,7 +3,8 @@
 :class:`Run` prepares everything a file needs before any compute — the irradiance source, the
 pixel parameters, the telemetry and intrinsics in the grid's pixels, the metadata and the
 config texts — and then, iterated, yields :class:`Chunk` s: time-sorted events plus the tracer's
-ghost annotations at the telemetry times the run has passed. Nothing is held beyond one chunk.
+ghost annotations at the telemetry times the run has passed (computed on the render-ahead
+thread, one chunk behind). Nothing is held beyond one chunk.
 Writing is a separate consumer (:func:`sunsim.pipeline.write.write`), so tests, benchmarks,
 notebooks and parallel executors drive the same generator.
 
@@ -34,7 +35,9 @@ from sunsim.pipeline.sources import Source, SourceContext, build_source
 class Chunk:
     """One piece of a run: ``events`` (EVENT_DTYPE, sorted by t [µs]) up to scene time
     ``t_end_s`` [s], and ``ghosts``, the ghost-annotation rows (see :func:`ghost_table`) at the
-    telemetry times passed with this chunk (None when there were none or annotation is off)."""
+    telemetry times passed with the chunk before it (they are computed on the render-ahead thread
+    while this one runs) and, in the last chunk, with it too (None when there were none or
+    annotation is off). Over a run the rows are those of every telemetry time in it, in order."""
 
     events: np.ndarray
     t_end_s: float
@@ -44,13 +47,16 @@ class Chunk:
 @dataclass
 class RunStats:
     """What a run cost so far: wall time per stage [s] (``optics``: the time the run waited for
-    frames; with ``render_ahead`` most rendering overlaps the pixel model), irradiance
-    evaluations, the wall time the renderer ran (``optics_busy_s``, on either thread), and the
-    event simulator's own counters (:class:`~sunsim.events.simulator.SimStats`, once it runs)."""
+    frames; with ``render_ahead`` most rendering overlaps the pixel model; ``ghost annotations``:
+    the time it waited for them), irradiance evaluations, the wall time the renderer ran
+    (``optics_busy_s``, on either thread), the wall time the ghost annotations ran
+    (``ghosts_busy_s``, on the render-ahead thread), and the event simulator's own counters
+    (:class:`~sunsim.events.simulator.SimStats`, once it runs)."""
 
     stage_s: dict[str, float] = field(default_factory=lambda: {"setup": 0.0, "optics": 0.0, "ghost annotations": 0.0})
     renders: int = 0
     optics_busy_s: float = 0.0
+    ghosts_busy_s: float = 0.0
     sim: SimStats = field(default_factory=SimStats)
 
 
@@ -72,6 +78,11 @@ def ghost_table(renderer: Any, times: np.ndarray) -> dict[str, np.ndarray]:
             for key, value in zip(cols, (float(t), 100 * i + j, i, j, a["x_px"], a["y_px"], a["radius_px"], a["peak_relative"])):
                 rows[key].append(value)
     return {k: np.asarray(v, dtype=np.int64 if k in ("ghost_id", "surface_a", "surface_b") else np.float64) for k, v in rows.items()}
+
+
+def _joined(a: dict[str, np.ndarray] | None, b: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Ghost-annotation rows ``a`` (or none) followed by ``b``."""
+    return b if a is None else {key: np.concatenate([a[key], b[key]]) for key in a}
 
 
 def run_fingerprint(scene: Any, t_start: float, t_end: float, resolution_scale: float,
@@ -180,24 +191,45 @@ class Run:
         inside = (tel_times[(tel_times >= self.t_start) & (tel_times <= self.t_end)] if opts.annotate_ghosts
                   else tel_times[:0])
         done, n_chunks = 0, sim.n_chunks
+        asked = None  # the annotations asked at the last chunk, computed on the render-ahead thread
         try:
             for i, events in enumerate(sim.run()):
                 self._account(ahead)
                 t_now = min(self.t_end, self.t_start + (i + 1) * sim.chunk)
                 last = i == n_chunks - 1
                 k = len(inside) if last else int(np.searchsorted(inside, t_now + 1e-9, side="right"))
-                ghosts = None
+                ghosts = None if asked is None else self._collect(asked)
+                asked = None
                 if opts.annotate_ghosts and (k > done or last):
-                    ahead.idle()  # the annotations read the renderer the worker may be using
-                    self._account(ahead)
-                    t0 = time.perf_counter()
-                    ghosts = ghost_table(self.renderer, inside[done:k])
+                    # queued on the renderer's own thread behind the frames asked so far (they share
+                    # its state): the pixel model goes on, and the rows come with the next chunk
+                    asked = ahead.call(self._annotate, inside[done:k])
                     done = k
-                    st.stage_s["ghost annotations"] += time.perf_counter() - t0
+                    if last:
+                        ghosts = _joined(ghosts, self._collect(asked))
+                        asked = None
                 yield Chunk(events, t_now, ghosts)
         finally:
+            if asked is not None:
+                asked.cancel()
             ahead.close()
             self._account(ahead)
+
+    def _annotate(self, times: np.ndarray) -> dict[str, np.ndarray]:
+        """:func:`ghost_table` at ``times``, timed (it runs on the render-ahead thread)."""
+        t0 = time.perf_counter()
+        try:
+            return ghost_table(self.renderer, times)
+        finally:
+            self.stats.ghosts_busy_s += time.perf_counter() - t0
+
+    def _collect(self, fut: Any) -> dict[str, np.ndarray]:
+        """The rows of an annotation call, waiting for them if needed (the wait is the stage's time)."""
+        t0 = time.perf_counter()
+        try:
+            return fut.result()
+        finally:
+            self.stats.stage_s["ghost annotations"] += time.perf_counter() - t0
 
     def _account(self, ahead: AheadIrradiance) -> None:
         st = self.stats

@@ -57,6 +57,9 @@ class SimulationSummary:
     write_busy_s: float = 0.0
     """Wall time the HDF5 writer ran [s], on its own thread beside the pixel model;
     ``stage_s["writing"]`` is only the time the run waited for it."""
+    ghosts_busy_s: float = 0.0
+    """Wall time the ghost annotations ran [s], on the render-ahead thread beside the pixel model;
+    ``stage_s["ghost annotations"]`` is only the time the run waited for them."""
     sim: SimStats = field(default_factory=SimStats)
     """The event simulator's counters: steps, rejected proposals (each cost one render), pixel
     updates and changed 64-pixel row segments summed over steps."""
@@ -170,6 +173,7 @@ def write(run: Run, path: str | Path, *, resume: bool = False, progress: Progres
     stage["writing"] = write_s
     return SimulationSummary(
         path=Path(path), t_start=run.t_start, t_end=run.t_end, n_events=writer.stats.n_events, n_on=writer.stats.n_on,
-        wall_s=wall, stage_s=stage, renders=st.renders, optics_busy_s=st.optics_busy_s, write_busy_s=busy_s, sim=st.sim,
+        wall_s=wall, stage_s=stage, renders=st.renders, optics_busy_s=st.optics_busy_s, write_busy_s=busy_s,
+        ghosts_busy_s=st.ghosts_busy_s, sim=st.sim,
         n_pixels=w * h, n_segments=h * -(-w // 64),
     )

@@ -199,3 +199,37 @@ def test_a_source_reusing_its_output_buffer_is_refused():
         EventSimulator(irr, p, 0.012, **kw).events()
     with AheadIrradiance(spot) as fresh:  # a new array per frame
         assert np.array_equal(EventSimulator(fresh, p, 0.012, **kw).events(), ref)
+
+
+def test_a_call_runs_on_the_worker_in_order_and_never_beside_the_caller():
+    import time
+
+    log = []  # (what, thread, start, end): the source and the call must never overlap
+
+    def source(t):
+        t0 = time.perf_counter()
+        time.sleep(0.01)
+        log.append(("frame", t, threading.current_thread().name, t0, time.perf_counter()))
+        return np.full((2, 2), t, np.float32)
+
+    def task(tag):
+        t0 = time.perf_counter()
+        time.sleep(0.03)
+        log.append(("call", tag, threading.current_thread().name, t0, time.perf_counter()))
+        return tag * 2
+
+    with AheadIrradiance(source) as irr:
+        irr.prefetch(0.1, 0.2)
+        fut = irr.call(task, 21)
+        irr.prefetch(0.1, 0.2, 0.3)  # asked after the call: computed after it
+        assert irr(0.1)[0, 0] == np.float32(0.1)
+        assert fut.result() == 42
+        assert irr(0.2)[0, 0] == np.float32(0.2) and irr(0.3)[0, 0] == np.float32(0.3)
+        fut2 = irr.call(task, 5)
+        assert irr(0.9)[0, 0] == np.float32(0.9)  # not prefetched: computed here once the call is done
+        assert fut2.done() and fut2.result() == 10
+    order = [(what, tag) for what, tag, *_ in log]
+    assert order == [("frame", 0.1), ("frame", 0.2), ("call", 21), ("frame", 0.3), ("call", 5), ("frame", 0.9)]
+    assert {th for what, _, th, *_ in log if what == "call"} == {"sunsim-render-ahead_0"}
+    spans = sorted((a, b) for *_, a, b in log)
+    assert all(b0 <= a1 for (_, b0), (a1, _) in zip(spans, spans[1:]))  # one at a time
