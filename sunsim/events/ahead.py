@@ -89,19 +89,21 @@ class AheadIrradiance:
         while keep < len(pend) and keep < len(times) and pend[keep][0] == times[keep]:
             keep += 1
         self._drop(keep)
-        if times[keep:] and self._pool is None:
-            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sunsim-render-ahead")
         for t in times[keep:]:
-            pend.append((t, self._pool.submit(self._timed, t)))
+            pend.append((t, self._worker().submit(self._timed, t)))
+
+    def _worker(self) -> ThreadPoolExecutor:
+        """The worker thread (started on first use)."""
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sunsim-render-ahead")
+        return self._pool
 
     def call(self, fn: Callable, *args) -> Future:
         """Run ``fn(*args)`` on the worker, after the frames asked so far (and before any asked
         later), for work that uses the source's state while the caller goes on: its future. The
         caller computes no frame itself until it is done (a frame not prefetched waits for it)."""
-        if self._pool is None:
-            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sunsim-render-ahead")
         self._tasks = [f for f in self._tasks if not f.done()]
-        fut = self._pool.submit(fn, *args)
+        fut = self._worker().submit(fn, *args)
         self._tasks.append(fut)
         return fut
 

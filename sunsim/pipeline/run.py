@@ -80,9 +80,9 @@ def ghost_table(renderer: Any, times: np.ndarray) -> dict[str, np.ndarray]:
     return {k: np.asarray(v, dtype=np.int64 if k in ("ghost_id", "surface_a", "surface_b") else np.float64) for k, v in rows.items()}
 
 
-def _joined(a: dict[str, np.ndarray] | None, b: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Ghost-annotation rows ``a`` (or none) followed by ``b``."""
-    return b if a is None else {key: np.concatenate([a[key], b[key]]) for key in a}
+def joined_ghosts(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Ghost-annotation tables (:func:`ghost_table`, non-empty list) joined in order: one table."""
+    return parts[0] if len(parts) == 1 else {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
 
 
 def run_fingerprint(scene: Any, t_start: float, t_end: float, resolution_scale: float,
@@ -206,7 +206,7 @@ class Run:
                     asked = ahead.call(self._annotate, inside[done:k])
                     done = k
                     if last:
-                        ghosts = _joined(ghosts, self._collect(asked))
+                        ghosts = joined_ghosts([g for g in (ghosts, self._collect(asked)) if g is not None])
                         asked = None
                 yield Chunk(events, t_now, ghosts)
         finally:

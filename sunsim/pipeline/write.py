@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from sunsim.events.simulator import SimStats
-from sunsim.pipeline.run import Run
+from sunsim.pipeline.run import Run, joined_ghosts
 
 Progress = Callable[[float, int], None]
 """progress(simulated time [s] since the start of the run, events so far)."""
@@ -105,10 +105,6 @@ def _write(writer: Any, events: np.ndarray) -> tuple[float, int]:
     return time.perf_counter() - t0, writer.n_events
 
 
-def _concat(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
-
-
 def write(run: Run, path: str | Path, *, resume: bool = False, progress: Progress | None = None,
           **writer_options: Any) -> SimulationSummary:
     """Write ``run`` into ``path`` (sunsim HDF5). ``resume`` continues an interrupted partial of
@@ -165,7 +161,7 @@ def write(run: Run, path: str | Path, *, resume: bool = False, progress: Progres
                 fut.cancel()
             wait([fut for fut, _ in inflight])
         if parts:
-            writer.set_ghosts(_concat(parts))
+            writer.set_ghosts(joined_ghosts(parts))
     st = run.stats
     wall = st.stage_s["setup"] + time.perf_counter() - wall0
     stage = dict(st.stage_s)
